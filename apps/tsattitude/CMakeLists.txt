@@ -1,0 +1,8 @@
+file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+tsattitude_add_program(tsattitude SOURCES main.cpp ${command_sources} DEPS tsattitude_cli)
+# Every module a subcommand may use; the daemon is reached only over TCP, the solver never.
+foreach(module model spot formats serial devices camera)
+  if(TARGET tsattitude_${module})
+    target_link_libraries(tsattitude PRIVATE tsattitude::${module})
+  endif()
+endforeach()

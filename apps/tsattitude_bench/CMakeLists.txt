@@ -1,0 +1,16 @@
+# tsattitude_bench: every benchmark of the project, one <module>_bench.cpp a module, in one program so that a
+# benchmark and its baseline always run in the same process on the same machine state.
+if(NOT TSATTITUDE_BENCH)
+  return()
+endif()
+find_package(benchmark REQUIRED)
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+add_executable(tsattitude_bench ${bench_sources})
+target_link_libraries(tsattitude_bench PRIVATE benchmark::benchmark benchmark::benchmark_main tsattitude_warnings)
+target_include_directories(tsattitude_bench PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+target_compile_definitions(tsattitude_bench PRIVATE TSATTITUDE_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data")
+foreach(module IN LISTS TSATTITUDE_MODULES)
+  if(TARGET tsattitude_${module})
+    target_link_libraries(tsattitude_bench PRIVATE tsattitude::${module})
+  endif()
+endforeach()

@@ -1,0 +1,5 @@
+foreach(module IN LISTS TSATTITUDE_MODULES ITEMS apps fakes)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
