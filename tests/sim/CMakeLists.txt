@@ -1,4 +1,4 @@
-foreach(part bench devices camera)
+foreach(part render bench devices camera)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()
