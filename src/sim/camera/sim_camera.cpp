@@ -1,0 +1,221 @@
+// SimCamera: a spot renderer behind Aravis's GigE Vision fake camera. See sim_camera.h for the model.
+#include "tsattitude/sim/sim_camera.h"
+
+#include <arv.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <random>
+#include <vector>
+
+namespace tsattitude::sim {
+namespace {
+
+// The fraction of a unit-integral 1-D Gaussian (centre c, σ) that falls on pixel p, i.e. on [p − ½, p + ½].
+double gaussianPixelFraction(int p, double c, double sigma) {
+  const double k = 1.0 / (std::sqrt(2.0) * sigma);
+  return 0.5 * (std::erf((p + 0.5 - c) * k) - std::erf((p - 0.5 - c) * k));
+}
+
+}  // namespace
+
+struct SimCamera::Impl {
+  SimCameraConfig config;
+  TruthFunction truth;
+  ArvGvFakeCamera* gv_camera = nullptr;
+
+  // Rendering state, touched only on the fake camera's thread (and by start() before it runs).
+  std::mt19937_64 rng;
+  std::vector<std::vector<std::uint8_t>> bank;  // noisy backgrounds already in the pixel format's bytes
+  std::vector<int> bank_saturated;
+  int bank_width = 0;
+  int bank_height = 0;
+  double bank_scale = -1.0;
+  double bank_dn_per_e = -1.0;
+  bool bank_mono16 = false;
+  std::size_t bank_next = 0;
+
+  mutable std::mutex history_mutex;
+  std::array<RenderedFrame, SimCamera::kHistory> history{};
+  std::atomic<std::uint64_t> frames{0};
+
+  // Writes electrons as counts at pixel index; returns whether it saturated.
+  static bool store(std::uint8_t* data, std::size_t index, double electrons, double dn_per_e, bool mono16) {
+    const double max_dn = mono16 ? 65535.0 : 255.0;
+    double dn = std::nearbyint(electrons * dn_per_e);
+    const bool saturated = dn >= max_dn;
+    dn = std::clamp(dn, 0.0, max_dn);
+    if (mono16) {
+      const auto value = static_cast<std::uint16_t>(dn);
+      data[2 * index] = static_cast<std::uint8_t>(value & 0xff);
+      data[2 * index + 1] = static_cast<std::uint8_t>(value >> 8);
+    } else {
+      data[index] = static_cast<std::uint8_t>(dn);
+    }
+    return saturated;
+  }
+
+  void rebuildBank(int width, int height, double scale, double dn_per_e, bool mono16) {
+    const double mean_e = config.background_e * scale;
+    const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    bank.resize(static_cast<std::size_t>(std::max(1, config.background_bank)));
+    bank_saturated.assign(bank.size(), 0);
+    for (std::size_t b = 0; b < bank.size(); ++b) {
+      bank[b].resize(n * (mono16 ? 2 : 1));
+      for (std::size_t i = 0; i < n; ++i) {
+        if (store(bank[b].data(), i, samplePixel(mean_e), dn_per_e, mono16)) ++bank_saturated[b];
+      }
+    }
+    bank_width = width;
+    bank_height = height;
+    bank_scale = scale;
+    bank_dn_per_e = dn_per_e;
+    bank_mono16 = mono16;
+  }
+
+  double samplePixel(double mean_e) {
+    double e = mean_e > 0.0 ? static_cast<double>(std::poisson_distribution<long>(mean_e)(rng)) : 0.0;
+    if (config.read_noise_e > 0.0) e += std::normal_distribution<double>(0.0, config.read_noise_e)(rng);
+    return std::min(e, config.full_well_e);
+  }
+
+  static void fill(ArvBuffer* buffer, void* self, guint32 exposure_time_us, guint32 gain_raw,
+                   ArvPixelFormat pixel_format) {
+    static_cast<Impl*>(self)->render(buffer, exposure_time_us, gain_raw, pixel_format);
+  }
+
+  void render(ArvBuffer* buffer, guint32 exposure_time_us, guint32 gain_raw, ArvPixelFormat pixel_format) {
+    const bool mono16 = pixel_format == ARV_PIXEL_FORMAT_MONO_16;
+    if (!mono16 && pixel_format != ARV_PIXEL_FORMAT_MONO_8) return;  // Bayer/RGB: left as the buffer was
+    const int width = arv_buffer_get_image_width(buffer);
+    const int height = arv_buffer_get_image_height(buffer);
+    if (width <= 0 || height <= 0) return;
+    // The fake camera allocated width·height·bytes for this stream; write exactly that.
+    auto* data = static_cast<std::uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
+    if (data == nullptr) return;
+
+    const MonoNs now = monotonicNowNs();
+    const double scale = static_cast<double>(exposure_time_us) / config.reference_exposure_us;
+    const double dn_per_e = std::pow(10.0, static_cast<double>(gain_raw) / 20.0) / config.electrons_per_dn;
+    if (width != bank_width || height != bank_height || scale != bank_scale || dn_per_e != bank_dn_per_e ||
+        mono16 != bank_mono16) {
+      rebuildBank(width, height, scale, dn_per_e, mono16);
+    }
+    const std::size_t b = bank_next;
+    bank_next = (bank_next + 1) % bank.size();
+    std::memcpy(data, bank[b].data(), bank[b].size());
+    int saturated = bank_saturated[b];
+
+    std::optional<SpotTruth> spot = truth ? truth(now) : std::nullopt;
+    if (spot) {
+      const double half = config.window_sigmas * spot->sigma_px;
+      const int u0 = std::max(0, static_cast<int>(std::floor(spot->u_px - half)));
+      const int u1 = std::min(width - 1, static_cast<int>(std::ceil(spot->u_px + half)));
+      const int v0 = std::max(0, static_cast<int>(std::floor(spot->v_px - half)));
+      const int v1 = std::min(height - 1, static_cast<int>(std::ceil(spot->v_px + half)));
+      const double signal = spot->signal_e * scale;
+      const double background_e = config.background_e * scale;
+      for (int v = v0; v <= v1; ++v) {
+        const double fv = gaussianPixelFraction(v, spot->v_px, spot->sigma_px);
+        for (int u = u0; u <= u1; ++u) {
+          const double fu = gaussianPixelFraction(u, spot->u_px, spot->sigma_px);
+          const std::size_t index = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) +
+                                    static_cast<std::size_t>(u);
+          if (store(data, index, samplePixel(background_e + signal * fu * fv), dn_per_e, mono16)) ++saturated;
+        }
+      }
+    }
+
+    const std::uint64_t id = arv_buffer_get_frame_id(buffer);
+    {
+      std::lock_guard<std::mutex> lock(history_mutex);
+      RenderedFrame& r = history[id % kHistory];
+      r.frame_id = id;
+      r.render_time_ns = now;
+      r.truth = spot;
+      r.exposure_us = exposure_time_us;
+      r.gain_raw = static_cast<int>(gain_raw);
+      r.width = width;
+      r.height = height;
+      r.saturated_pixels = saturated;
+    }
+    frames.fetch_add(1);
+  }
+};
+
+SimCamera::SimCamera(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+SimCamera::~SimCamera() { stop(); }
+
+Result<std::unique_ptr<SimCamera>> SimCamera::create(SimCameraConfig config, TruthFunction truth) {
+  if (config.interface_address.rfind("127.", 0) != 0 && config.interface_address != "lo") {
+    return makeError("sim camera: interface " + config.interface_address + " is not loopback");
+  }
+  if (config.serial.empty() || config.serial.size() >= 16) {
+    return makeError("sim camera: serial '" + config.serial + "' must have 1 to 15 characters");
+  }
+  if (config.width < 1 || config.height < 1 || config.width > 2048 || config.height > 2048) {
+    return makeError("sim camera: size " + std::to_string(config.width) + "x" + std::to_string(config.height) +
+                     " outside 1..2048");
+  }
+  if (!(config.reference_exposure_us > 0.0) || !(config.electrons_per_dn > 0.0) || !(config.frame_rate_hz > 0.0)) {
+    return makeError("sim camera: reference_exposure_us, electrons_per_dn and frame_rate_hz must be positive");
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->config = std::move(config);
+  impl->truth = std::move(truth);
+  impl->rng.seed(impl->config.seed);
+  return std::unique_ptr<SimCamera>(new SimCamera(std::move(impl)));
+}
+
+Status SimCamera::start() {
+  if (impl_->gv_camera != nullptr) return {};
+  {
+    std::lock_guard<std::mutex> lock(impl_->history_mutex);
+    impl_->history = {};
+  }
+  const SimCameraConfig& c = impl_->config;
+  ArvGvFakeCamera* gv = arv_gv_fake_camera_new(c.interface_address.c_str(), c.serial.c_str());
+  if (gv == nullptr || !arv_gv_fake_camera_is_running(gv)) {
+    if (gv != nullptr) g_object_unref(gv);
+    return makeError("sim camera " + c.serial + ": could not serve GigE Vision on " + c.interface_address +
+                     ":3956 (port in use?)");
+  }
+  ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(gv);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, static_cast<guint32>(c.width));
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, static_cast<guint32>(c.height));
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT,
+                                 c.mono16 ? ARV_PIXEL_FORMAT_MONO_16 : ARV_PIXEL_FORMAT_MONO_8);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
+                                 static_cast<guint32>(std::lround(1e6 / c.frame_rate_hz)));
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_EXPOSURE_TIME_US,
+                                 static_cast<guint32>(std::lround(c.reference_exposure_us)));
+  arv_fake_camera_set_fill_pattern(fake, &Impl::fill, impl_.get());
+  impl_->gv_camera = gv;
+  return {};
+}
+
+void SimCamera::stop() {
+  if (impl_->gv_camera == nullptr) return;
+  g_object_unref(impl_->gv_camera);  // joins the fake camera's threads and closes its sockets
+  impl_->gv_camera = nullptr;
+}
+
+bool SimCamera::running() const { return impl_->gv_camera != nullptr; }
+
+std::optional<RenderedFrame> SimCamera::rendered(std::uint64_t frame_id) const {
+  std::lock_guard<std::mutex> lock(impl_->history_mutex);
+  const RenderedFrame& r = impl_->history[frame_id % kHistory];
+  if (r.frame_id != frame_id || r.width == 0) return std::nullopt;
+  return r;
+}
+
+std::uint64_t SimCamera::framesRendered() const { return impl_->frames.load(); }
+
+const SimCameraConfig& SimCamera::config() const { return impl_->config; }
+
+}  // namespace tsattitude::sim
