@@ -208,16 +208,19 @@ class AravisSource final : public FrameSource {
       }
       const int slot = static_cast<int>(reinterpret_cast<std::intptr_t>(arv_buffer_get_user_data(buffer)));
       if (arv_buffer_get_status(buffer) != ARV_BUFFER_STATUS_SUCCESS) {
+        // The camera is alive but the frame is not whole (missing packets, size mismatch…): count and recycle it.
+        // Its id still advances the gap count so that it is not counted twice.
+        last_frame_ns_ = monotonicNowNs();
         ++incomplete_;
         ++dropped_;
-        noteFrameId(arv_buffer_get_frame_id(buffer), /*count_gap=*/true);
+        noteFrameId(arv_buffer_get_frame_id(buffer));
         arv_stream_push_buffer(stream_, buffer);
         if (left_ns <= 0) return FrameLease{};
         continue;
       }
       const MonoNs host_now = monotonicNowNs();
       last_frame_ns_ = host_now;
-      noteFrameId(arv_buffer_get_frame_id(buffer), /*count_gap=*/true);
+      noteFrameId(arv_buffer_get_frame_id(buffer));
       Slot& s = slots_[static_cast<std::size_t>(slot)];
       size_t size = 0;
       const void* data = arv_buffer_get_image_data(buffer, &size);
@@ -458,15 +461,16 @@ class AravisSource final : public FrameSource {
   }
 
   // GigE Vision block ids are 16 bits and skip 0 (1 … 65535); longer ids (GEV 2 extended ids, USB3) do not wrap.
-  void noteFrameId(std::uint64_t id, bool count_gap) {
-    if (have_last_id_ && count_gap && id != last_id_) {
+  void noteFrameId(std::uint64_t id) {
+    if (id == 0) return;  // 0 is not a valid block id (an incomplete frame whose leader was lost)
+    if (have_last_id_ && id != last_id_) {
       std::uint64_t gap = 0;
       if (id > last_id_) {
         gap = id - last_id_ - 1;
       } else if (last_id_ <= 0xffff) {
-        gap = (0xffff - last_id_) + (id >= 1 ? id - 1 : 0);
+        gap = (0xffff - last_id_) + (id - 1);
       }
-      if (gap < 1'000'000) dropped_ += gap;
+      if (gap < 0x8000) dropped_ += gap;  // larger jumps: the camera restarted its counter, not half a day lost
     }
     last_id_ = id;
     have_last_id_ = true;

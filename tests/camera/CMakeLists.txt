@@ -18,3 +18,5 @@ endfunction()
 tsattitude_add_test(camera_test SOURCES frame_source_test.cpp DEPS tsattitude::camera LABELS camera)
 camera_add_gige_test(camera_aravis_test SOURCES aravis_source_test.cpp
   DEPS tsattitude::camera tsattitude::sim_camera TIMEOUT 120)
+camera_add_gige_test(camera_probe_test SOURCES probe_camera_test.cpp TIMEOUT 120)
+add_dependencies(camera_probe_test tsattitude)
