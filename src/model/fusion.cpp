@@ -44,12 +44,12 @@ void fuse(const SensorModel& model, const FusionInput& in, Attitude* out) {
   out->up_in_camera = model.camera_from_inclinometer * up.up_in_inclinometer;
   const Eigen::Vector3d beam_in_station = beamInStation(in.hz_rad, in.v_rad);
   const Eigen::Vector3d up_in_station(0, 0, 1);
-  const double p1 = 1 / (model.sigma_beam_rad * model.sigma_beam_rad);
-  const double p2 = 1 / (model.sigma_up_rad * model.sigma_up_rad);
+  const double p1 = model.weight_beam;
+  const double p2 = model.weight_up;
   Eigen::Matrix3d rotation_covariance;
   if (!wahbaTwoVectors(beam_in_station, out->beam_in_camera, p1, up_in_station, out->up_in_camera, p2,
                        &out->station_from_camera) ||
-      !twoVectorAttitudeCovariance(beam_in_station, model.sigma_beam_rad, up_in_station, model.sigma_up_rad,
+      !twoVectorAttitudeCovariance(beam_in_station, model.sigma_beam_rad, p1, up_in_station, model.sigma_up_rad, p2,
                                    &rotation_covariance)) {
     out->status = FusionStatus::kDegenerate;
     return;

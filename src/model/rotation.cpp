@@ -1,6 +1,7 @@
 #include "tsattitude/model/rotation.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 
 #include <algorithm>
 

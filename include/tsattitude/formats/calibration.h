@@ -71,8 +71,9 @@ struct InstrumentNoise {
   double inclinometer_range_rad = 0.2617993877991494;    // ±15°
 };
 
-// The fusion model a calibration gives: its matrices, and direction weights from its residuals where present
-// (imaging rms distance / √2 per axis, inclinometer rms) or else from `noise`.
+// The fusion model a calibration gives: its matrices; the directions' σ from its residuals where present
+// (imaging rms distance / √2 per axis combined with the station's noise, inclinometer rms) or else from `noise`;
+// Wahba weights 1/σ² when the file has both residuals, equal weights when it has none.
 model::SensorModel sensorModel(const Calibration& calibration, const InstrumentNoise& noise = {});
 
 }  // namespace tsattitude::formats

@@ -17,11 +17,12 @@ struct YawPitchRoll {
 YawPitchRoll yawPitchRoll(const Eigen::Matrix3d& station_from_body);
 
 // Covariance of the small rotation δ (in the station frame, station_from_x_true = exp([δ]×) · station_from_x) of a
-// two-vector attitude whose directions r1, r2 (unit, in the station frame) each carry an isotropic angular error
-// of σ1, σ2 radians per axis: P = [Σ σi⁻² (I − ri riᵀ)]⁻¹ (Shuster's QUEST measurement model). Returns false when
-// the vectors are (near-)parallel.
-bool twoVectorAttitudeCovariance(const Eigen::Vector3d& r1, double sigma1_rad, const Eigen::Vector3d& r2,
-                                 double sigma2_rad, Eigen::Matrix3d* covariance);
+// weighted two-vector Wahba attitude whose directions r1, r2 (unit, in the station frame) each carry an isotropic
+// angular error of σ1, σ2 radians per axis, solved with weights p1, p2: linearising the optimum,
+// P = H⁻¹ [Σ pi² σi² (I − ri riᵀ)] H⁻¹ with H = Σ pi (I − ri riᵀ). With pi = σi⁻² this is Shuster's
+// [Σ σi⁻² (I − ri riᵀ)]⁻¹ (the QUEST measurement model). Returns false when the vectors are (near-)parallel.
+bool twoVectorAttitudeCovariance(const Eigen::Vector3d& r1, double sigma1_rad, double p1, const Eigen::Vector3d& r2,
+                                 double sigma2_rad, double p2, Eigen::Matrix3d* covariance);
 
 // Propagates the station-frame rotation covariance to (yaw, pitch, roll): with station_from_body =
 // Rz(α) Ry(β) Rx(γ) in active form, δ = E · d(α, β, γ) with E = [ẑ, Rz(α)ŷ, Rz(α)Ry(β)x̂], so

@@ -19,6 +19,10 @@ struct SensorModel {
   // with the station's angle noise; up is the inclinometer's.
   double sigma_beam_rad = 0;
   double sigma_up_rad = 0;
+  // Wahba weights (eq 7). Optimal: 1/σ². The attitude covariance propagates the σ above through whatever
+  // weights are used (a sandwich), so it stays honest when they are not the optimal ones.
+  double weight_beam = 1;
+  double weight_up = 1;
   double inclinometer_range_rad = 0.26;  // rated |η|, |μ| (±15°)
 };
 

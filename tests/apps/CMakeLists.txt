@@ -1,0 +1,4 @@
+# Tests of the programs as a user runs them: the built binaries, their output and exit codes.
+tsattitude_add_test(measure_cli_test SOURCES measure_cli_test.cpp
+  DEPS tsattitude::formats tsattitude::model nlohmann_json::nlohmann_json)
+add_dependencies(measure_cli_test tsattitude)

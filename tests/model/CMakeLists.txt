@@ -1,0 +1,3 @@
+tsattitude_add_test(model_test
+  SOURCES camera_test.cpp rotation_test.cpp wahba_test.cpp attitude_test.cpp
+  DEPS tsattitude::model)

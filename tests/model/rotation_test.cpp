@@ -1,0 +1,85 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "tsattitude/model/beam.h"
+#include "tsattitude/model/inclinometer.h"
+#include "tsattitude/model/rotation.h"
+
+namespace tsattitude::model {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180;
+
+TEST(Table, ElementaryRotationsAreThePapersPassiveOnes) {
+  const double a = 0.3;
+  EXPECT_NEAR(rotX(a)(1, 2), std::sin(a), 1e-15);
+  EXPECT_NEAR(rotY(a)(0, 2), -std::sin(a), 1e-15);
+  EXPECT_NEAR(rotZ(a)(0, 1), std::sin(a), 1e-15);
+  EXPECT_TRUE(isRotation(tableFromBase(0.1, -0.2, 0.3)));
+}
+
+TEST(Table, InverseRecoversTheAngles) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> yaw(-179 * kDeg, 179 * kDeg), tilt(-80 * kDeg, 80 * kDeg);
+  for (int i = 0; i < 5000; ++i) {
+    const double a = yaw(rng), b = tilt(rng), g = yaw(rng);
+    const TableAngles back = tableAnglesFromMatrix(tableFromBase(a, b, g));
+    EXPECT_NEAR(back.alpha_rad, a, 1e-12);
+    EXPECT_NEAR(back.beta_rad, b, 1e-12);
+    EXPECT_NEAR(back.gamma_rad, g, 1e-12);
+  }
+}
+
+TEST(Table, UpInTableIsTheRotatedVertical) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> tilt(-0.5, 0.5);
+  for (int i = 0; i < 100; ++i) {
+    const double b = tilt(rng), g = tilt(rng);
+    const Eigen::Vector3d expected = tableFromBase(0.7, b, g) * Eigen::Vector3d::UnitZ();
+    EXPECT_LE((upInTable(b, g) - expected).norm(), 1e-15);
+  }
+}
+
+TEST(Rotation, ExpAndLogAreInverse) {
+  const Eigen::Vector3d w(0.1, -0.2, 0.3);
+  EXPECT_LE((logRotation(expRotation(w)) - w).norm(), 1e-14);
+  EXPECT_TRUE(isRotation(expRotation(w)));
+  Eigen::Matrix3d reflection = Eigen::Matrix3d::Identity();
+  reflection(2, 2) = -1;
+  EXPECT_FALSE(isRotation(reflection));
+  EXPECT_FALSE(isRotation(1.001 * Eigen::Matrix3d::Identity()));
+}
+
+TEST(Beam, DirectionFromHzAndV) {
+  EXPECT_LE((beamInStation(0, 90 * kDeg) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-15);
+  EXPECT_LE((beamInStation(90 * kDeg, 90 * kDeg) - Eigen::Vector3d(0, 1, 0)).norm(), 1e-15);  // Hz clockwise: east
+  EXPECT_LE((beamInStation(1.0, 0) - Eigen::Vector3d(0, 0, 1)).norm(), 1e-15);               // zenith
+}
+
+TEST(Beam, DeviationWrapsAcrossHzZero) {
+  const BeamDeviation d = beamDeviation(0.001, 1.5707, 2 * 3.14159265358979323846 - 0.001, 1.5708);
+  EXPECT_NEAR(d.dphi_rad, 0.002, 1e-12);
+  EXPECT_NEAR(d.dpsi_rad, 1.5708 - 1.5707, 1e-15);
+  EXPECT_NEAR(wrapAngle(3.14159265358979323846), 3.14159265358979323846, 1e-15);
+  EXPECT_NEAR(wrapAngle(-3.14159265358979323846), 3.14159265358979323846, 1e-15);
+  const Eigen::Vector3d ref = referenceBeamInBase(0.0139, 0.0, 0.0, 0.0);
+  EXPECT_NEAR(ref.norm(), 1.0, 1e-15);
+  EXPECT_NEAR(std::atan2(ref.y(), ref.x()), 0.0139, 1e-15);
+}
+
+TEST(Inclinometer, UpVectorAndItsValidity) {
+  const UpVector level = upInInclinometer(0, 0, 0.26);
+  ASSERT_TRUE(level.ok());
+  EXPECT_LE((level.up_in_inclinometer - Eigen::Vector3d::UnitZ()).norm(), 1e-15);
+  const UpVector tilted = upInInclinometer(0.1, -0.05, 0.26);
+  ASSERT_TRUE(tilted.ok());
+  EXPECT_NEAR(tilted.up_in_inclinometer.norm(), 1.0, 1e-15);
+  EXPECT_NEAR(tilted.up_in_inclinometer.x(), std::sin(0.1), 1e-15);
+  EXPECT_EQ(upInInclinometer(0.27, 0, 0.26).status, UpStatus::kOutOfRange);
+  EXPECT_EQ(upInInclinometer(1.0, 1.0, 2.0).status, UpStatus::kImpossible);  // sin²+sin² > 1: never clamped
+  EXPECT_EQ(upInInclinometer(std::nan(""), 0, 0.26).status, UpStatus::kNotFinite);
+}
+
+}  // namespace
+}  // namespace tsattitude::model
