@@ -102,6 +102,7 @@ class AravisSource final : public FrameSource {
         if (error != nullptr) return fail("automatic packet size", error);
       }
       packet_size_ = static_cast<int>(arv_camera_gv_get_packet_size(camera_, nullptr));
+      label_ += ", GigE packets " + std::to_string(packet_size_) + " B";
     }
     return configure();
   }
