@@ -67,7 +67,7 @@ struct SimCamera::Impl {
     for (std::size_t b = 0; b < bank.size(); ++b) {
       bank[b].resize(n * (mono16 ? 2 : 1));
       for (std::size_t i = 0; i < n; ++i) {
-        if (store(bank[b].data(), i, samplePixel(mean_e), dn_per_e, mono16)) ++bank_saturated[b];
+        if (store(bank[b].data(), i, sampleBackgroundPixel(mean_e), dn_per_e, mono16)) ++bank_saturated[b];
       }
     }
     bank_width = width;
@@ -75,6 +75,15 @@ struct SimCamera::Impl {
     bank_scale = scale;
     bank_dn_per_e = dn_per_e;
     bank_mono16 = mono16;
+  }
+
+  // The bank's background pixels: for means ≥ 30 e⁻ the Poisson law is replaced by its normal approximation
+  // (one normal draw with variance mean + read², skew error < 1/√30), which keeps rebuilding a 1280×1024 bank
+  // under ~100 ms on the fake camera's thread; below that, exact Poisson.
+  double sampleBackgroundPixel(double mean_e) {
+    if (mean_e < 30.0) return samplePixel(mean_e);
+    const double sd = std::sqrt(mean_e + config.read_noise_e * config.read_noise_e);
+    return std::clamp(std::normal_distribution<double>(mean_e, sd)(rng), 0.0, config.full_well_e);
   }
 
   double samplePixel(double mean_e) {
@@ -194,6 +203,9 @@ Status SimCamera::start() {
                                  static_cast<guint32>(std::lround(1e6 / c.frame_rate_hz)));
   arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_EXPOSURE_TIME_US,
                                  static_cast<guint32>(std::lround(c.reference_exposure_us)));
+  // Render the background bank now: building it on the fake camera's thread at the first frame would stall its
+  // control channel (one thread serves GVCP and GVSP) long enough for a client to declare it lost.
+  impl_->rebuildBank(c.width, c.height, 1.0, 1.0 / c.electrons_per_dn, c.mono16);
   arv_fake_camera_set_fill_pattern(fake, &Impl::fill, impl_.get());
   impl_->gv_camera = gv;
   return {};
