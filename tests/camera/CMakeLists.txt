@@ -20,7 +20,7 @@ tsattitude_add_test(camera_test
   SOURCES frame_source_test.cpp pixel_convert_test.cpp v4l2_source_test.cpp replay_source_test.cpp
   DEPS tsattitude::camera opencv_core opencv_imgcodecs LABELS camera)
 target_include_directories(camera_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-camera_add_gige_test(camera_aravis_test SOURCES aravis_source_test.cpp
+camera_add_gige_test(camera_aravis_test SOURCES aravis_source_test.cpp sim_camera_centroid_test.cpp
   DEPS tsattitude::camera tsattitude::sim_camera TIMEOUT 120)
 camera_add_gige_test(camera_probe_test SOURCES probe_camera_test.cpp TIMEOUT 120)
 add_dependencies(camera_probe_test tsattitude)
