@@ -287,9 +287,7 @@ void SpotFinder::tileMaxima(const ImageView& view) {
 }
 
 SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const ImageView& view, const Stats& stats) {
-  const double full_scale = image.saturationLevel();
-  const double detect =
-      stats.background + std::max(config_.detect_sigma * stats.noise, config_.min_detect_fraction * full_scale);
+  const double detect = stats.background + std::max(config_.detect_sigma * stats.noise, config_.min_detect_dn);
   SpotResult none;
   none.flags = kSpotNoSpot;
   none.background_dn = stats.background;
@@ -364,7 +362,9 @@ SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const Imag
     }
   }
   if (best < 0) return none;
-  SpotResult r = measure(image, u0 + blobs_[best].peak_u, v0 + blobs_[best].peak_v, stats);
+  Bounds view_bounds{u0, v0, u0 + view.width, v0 + view.height};
+  SpotResult r = measure(image, u0 + blobs_[best].peak_u, v0 + blobs_[best].peak_v, stats, view_bounds,
+                         blobs_[best].area);
   if (count > 1) {
     r.flags |= kSpotAmbiguous;
     r.u_px = r.v_px = r.sigma_u_px = r.sigma_v_px = SpotResult::kNaN;
@@ -372,10 +372,11 @@ SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const Imag
   return r;
 }
 
-SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, const Stats& stats) {
-  const double full_scale = image.saturationLevel();
-  const double detect =
-      stats.background + std::max(config_.detect_sigma * stats.noise, config_.min_detect_fraction * full_scale);
+// `view` bounds the searched region and `detected_px` is the number of pixels above the detection level that the
+// search found in the spot's blob: more than the spot's own component holds there means another spot in the blob.
+SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, const Stats& stats,
+                               const Bounds& view, int detected_px) {
+  const double detect = stats.background + std::max(config_.detect_sigma * stats.noise, config_.min_detect_dn);
   const double centroid_level = stats.background + config_.centroid_sigma * stats.noise;
   const std::uint32_t saturation =
       config_.saturation_dn > 0 ? std::min(config_.saturation_dn, image.saturationLevel()) : image.saturationLevel();
@@ -402,6 +403,7 @@ SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, c
     bool window_side = false;  // reaches a window side that is not the image border
     bool image_border = false;
     int saturated = 0;
+    int in_view = 0;  // pixels inside the searched region
   };
   auto fill = [&](int pu, int pv, double level, std::uint8_t bit) {
     Fill f;
@@ -416,6 +418,7 @@ SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, c
       int u = wu0 + idx % ww, v = wv0 + idx / ww;
       std::uint32_t x = image.at(u, v);
       ++f.count;
+      if (u >= view.u0 && u < view.u1 && v >= view.v0 && v < view.v1) ++f.in_view;
       if (x >= saturation) ++f.saturated;
       if (x > f.peak) {
         f.peak = x;
@@ -462,14 +465,9 @@ SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, c
   r.peak = det.peak;
   r.snr = (det.peak - stats.background) / stats.noise;
 
-  // Pixels above the detection level outside the component: a second spot in the window.
-  int others = 0;
-  for (int j = 0; j < wh; ++j) {
-    for (int i = 0; i < ww; ++i) {
-      if ((mask_[static_cast<std::size_t>(j) * ww + i] & 1) == 0 && image.at(wu0 + i, wv0 + j) >= detect) ++others;
-    }
-  }
-  if (others >= config_.min_area_px) r.flags |= kSpotAmbiguous;
+  // Pixels above the detection level in the blob but outside the component: a second spot (a hot pixel or two,
+  // fewer than min_area_px, is not one).
+  if (detected_px - det.in_view >= config_.min_area_px) r.flags |= kSpotAmbiguous;
 
   Fill cen = fill(peak_u, peak_v, centroid_level, 2);
   r.area_px = cen.count;
@@ -633,6 +631,7 @@ bool SpotFinder::refine(const ImageView& image, SpotResult& r, double noise) {
   r.sigma_u_px = std::sqrt(eu[0] * scale);
   r.sigma_v_px = std::sqrt(ev[1] * scale);
   r.spot_sigma_px = p[2];
+  r.background_dn = p[4];
   r.refined = true;
   return true;
 }

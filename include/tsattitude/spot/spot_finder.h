@@ -4,11 +4,11 @@
 //  1. Background and noise from a sparse sample of the frame (median, then mean and standard deviation of the
 //     samples within ±5 robust σ of it), so a spot, a ghost or a few hot pixels do not move them.
 //  2. One pass over the frame computes the maximum of every 32×32 tile (SIMD, memory-bound). Tiles above the
-//     detection threshold (background + detect_sigma·noise, and at least min_detect_fraction of full scale) are
+//     detection threshold (background + detect_sigma·noise, and at least min_detect_dn above it) are
 //     grouped into 8-connected blobs; a blob with fewer than min_area_px pixels above the threshold is a hot pixel
 //     or noise and ignored. The blob with the brightest pixel is the spot; any other blob makes it ambiguous.
 //  3. In a window around the brightest pixel: the 8-connected component above the detection threshold (pixels
-//     above it but outside the component are a second spot: ambiguous, never averaged in); the component above
+//     of the blob above it but outside the component are a second spot: ambiguous, never averaged in); the component above
 //     the centroid threshold (background + centroid_sigma·noise); the local background from a ring around it;
 //     the thresholded, background-subtracted centre of gravity over the component (the paper's method).
 //  4. Refinement (config.refine): a weighted least-squares fit of a Gaussian integrated over each pixel's area
@@ -78,7 +78,7 @@ std::string spotFlagsText(std::uint32_t flags);
 
 struct SpotFinderConfig {
   double detect_sigma = 8.0;            // detection threshold: background + this × noise …
-  double min_detect_fraction = 0.02;    // … and at least this fraction of full scale above background
+  double min_detect_dn = 4.0;           // … and at least this many DN above it
   double centroid_sigma = 3.0;          // centroid threshold: background + this × noise
   double min_noise_dn = 0.5;            // noise floor (a constant or heavily quantised image has ~0)
   int min_area_px = 3;                  // smaller blobs above the detection threshold are hot pixels or noise
@@ -122,7 +122,11 @@ class SpotFinder {
   SpotResult search(const ImageView& image, int u0, int v0, const ImageView& view, const Stats& stats);
   Stats estimateBackground(const ImageView& view, int target_samples);
   void tileMaxima(const ImageView& view);
-  SpotResult measure(const ImageView& image, int peak_u, int peak_v, const Stats& stats);
+  struct Bounds {
+    int u0, v0, u1, v1;  // [u0, u1) × [v0, v1)
+  };
+  SpotResult measure(const ImageView& image, int peak_u, int peak_v, const Stats& stats, const Bounds& view,
+                     int detected_px);
   bool refine(const ImageView& image, SpotResult& result, double noise);
   void ensureCapacity(int width, int height);
 

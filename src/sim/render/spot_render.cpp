@@ -38,6 +38,25 @@ void renderSpots(const spot::MutableImageView& out, const RenderNoise& noise, co
     for (int u = 0; u < out.width; ++u) fx[k][u] = spotPixelFraction(u, spots[k].u_px, spots[k].sigma_u_px);
     for (int v = 0; v < out.height; ++v) fy[k][v] = spotPixelFraction(v, spots[k].v_px, spots[k].sigma_v_px);
   }
+  // Background pixels share one expected value: sample it exactly by inverting a table of its Poisson
+  // distribution function (over ±12σ, beyond which the probability is < 1e-30), much faster than the library's
+  // rejection sampler; other pixels use the library's.
+  const double background_electrons = noise.gain_dn_per_e > 0 ? noise.background_dn / noise.gain_dn_per_e : 0;
+  std::vector<double> cdf;
+  long long cdf_first = 0;
+  if (background_electrons > 0) {
+    double spread = 12.0 * std::sqrt(background_electrons) + 10.0;
+    cdf_first = static_cast<long long>(std::max(0.0, std::floor(background_electrons - spread)));
+    long long last = static_cast<long long>(std::ceil(background_electrons + spread));
+    double total = 0;
+    for (long long k = cdf_first; k <= last; ++k) {
+      total += std::exp(static_cast<double>(k) * std::log(background_electrons) - background_electrons -
+                        std::lgamma(static_cast<double>(k) + 1.0));
+      cdf.push_back(total);
+    }
+    for (double& c : cdf) c /= total;
+  }
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
   for (int v = 0; v < out.height; ++v) {
     for (int u = 0; u < out.width; ++u) {
       double mu = noise.background_dn;
@@ -45,7 +64,10 @@ void renderSpots(const spot::MutableImageView& out, const RenderNoise& noise, co
       double x = mu;
       if (noise.gain_dn_per_e > 0 && mu > 0) {
         double electrons = mu / noise.gain_dn_per_e;
-        if (electrons < 1e7) {
+        if (electrons == background_electrons && !cdf.empty()) {
+          auto k = std::upper_bound(cdf.begin(), cdf.end(), uniform(rng)) - cdf.begin();
+          x = noise.gain_dn_per_e * static_cast<double>(cdf_first + std::min<long long>(k, static_cast<long long>(cdf.size()) - 1));
+        } else if (electrons < 1e7) {
           std::poisson_distribution<long long> shot(electrons);
           x = noise.gain_dn_per_e * static_cast<double>(shot(rng));
         } else {
