@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <type_traits>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -84,6 +86,69 @@ const T* rowOf(const ImageView& view, int v) {
   return reinterpret_cast<const T*>(view.data + static_cast<std::size_t>(v) * view.stride_bytes);
 }
 
+struct Scan {
+  int area = 0;
+  std::uint32_t peak = 0;
+  int peak_u = 0, peak_v = 0;
+};
+
+inline void scanPixel(Scan& scan, std::uint32_t x, int u, int v) {
+  ++scan.area;
+  if (x > scan.peak) {
+    scan.peak = x;
+    scan.peak_u = u;
+    scan.peak_v = v;
+  }
+}
+
+// Pixels ≥ level in [u0, u1) × [v0, v1) of view: their count and the brightest. SIMD skips the 16-byte chunks
+// without any, so a hot tile costs little more than reading it.
+template <typename T>
+void scanRect(const ImageView& view, int u0, int v0, int u1, int v1, std::uint32_t level, Scan& scan) {
+  if (level > std::numeric_limits<T>::max()) return;
+  for (int v = v0; v < v1; ++v) {
+    const T* row = rowOf<T>(view, v);
+    int u = u0;
+#if defined(__SSE2__)
+    constexpr int kLanes = 16 / sizeof(T);
+    const __m128i zero = _mm_setzero_si128();
+    if constexpr (sizeof(T) == 1) {
+      const __m128i lv = _mm_set1_epi8(static_cast<char>(level));
+      for (; u + kLanes <= u1; u += kLanes) {
+        __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + u));
+        int mask = _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_subs_epu8(lv, x), zero));
+        while (mask != 0) {
+          int k = __builtin_ctz(static_cast<unsigned>(mask));
+          mask &= mask - 1;
+          scanPixel(scan, row[u + k], u + k, v);
+        }
+      }
+    } else {
+      const __m128i lv = _mm_set1_epi16(static_cast<short>(level));
+      for (; u + kLanes <= u1; u += kLanes) {
+        __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + u));
+        int mask = _mm_movemask_epi8(_mm_cmpeq_epi16(_mm_subs_epu16(lv, x), zero)) & 0x5555;
+        while (mask != 0) {
+          int k = __builtin_ctz(static_cast<unsigned>(mask)) / 2;
+          mask &= mask - 1;
+          scanPixel(scan, row[u + k], u + k, v);
+        }
+      }
+    }
+#endif
+    for (; u < u1; ++u) {
+      if (row[u] >= level) scanPixel(scan, row[u], u, v);
+    }
+  }
+}
+
+// The integer level at or above which a pixel is ≥ `level` (a real number).
+std::uint32_t integerLevel(double level) {
+  if (!(level > 0)) return 0;
+  if (level > 70000.0) return 70000u;
+  return static_cast<std::uint32_t>(std::ceil(level));
+}
+
 double normalCdf(double x) { return 0.5 * std::erfc(-x * kInvSqrt2); }
 double normalPdf(double x) { return kInvSqrt2Pi * std::exp(-0.5 * x * x); }
 
@@ -134,15 +199,17 @@ std::string spotFlagsText(std::uint32_t flags) {
 std::string SpotResult::flagsText() const { return spotFlagsText(flags); }
 
 SpotFinder::SpotFinder(const SpotFinderConfig& config) : config_(config) {
-  config_.max_radius_px = std::max(config_.max_radius_px, 3);
+  config_.max_radius_px = std::clamp(config_.max_radius_px, 3, (kMaxWindow - 1) / 2);
+  row_masks_.resize(5 * static_cast<std::size_t>(kMaxWindow));
   config_.roi_radius_px = std::max(config_.roi_radius_px, 4);
   config_.min_area_px = std::max(config_.min_area_px, 1);
   int window = 2 * config_.max_radius_px + 1;
-  mask_.resize(static_cast<std::size_t>(window) * window);
-  stack_.resize(static_cast<std::size_t>(window) * window);
-  std::size_t edges = static_cast<std::size_t>(window) + 1;
-  for (auto* v : {&fit_ex_, &fit_ey_, &fit_dex_, &fit_dey_, &fit_dsx_, &fit_dsy_}) v->resize(edges);
-  samples_.resize(4096);
+  const std::size_t padded = static_cast<std::size_t>(window) + 4;  // a row rounded up to 4 lanes
+  fit_pixels_.resize(padded * window);
+  for (auto* v : {&fit_ex_, &fit_dex_, &fit_dsx_, &fit_valid_}) v->resize(padded);
+  for (auto* v : {&fit_ey_, &fit_dey_, &fit_dsy_}) v->resize(padded);
+  samples_.resize(2 * 4096);
+  histogram_.resize(16384);
   ensureCapacity(std::max(config_.max_width, 1), std::max(config_.max_height, 1));
 }
 
@@ -182,8 +249,10 @@ SpotResult SpotFinder::find(const ImageView& image) {
 }
 
 SpotResult SpotFinder::findFull(const ImageView& image) {
-  Stats stats = estimateBackground(image, 2048);
-  return search(image, 0, 0, image, stats);
+  if (image.format == PixelFormat::kMono8) {
+    return search<std::uint8_t>(image, 0, 0, image, estimateBackground<std::uint8_t>(image, 2048));
+  }
+  return search<std::uint16_t>(image, 0, 0, image, estimateBackground<std::uint16_t>(image, 2048));
 }
 
 SpotResult SpotFinder::findRoi(const ImageView& image) {
@@ -196,8 +265,9 @@ SpotResult SpotFinder::findRoi(const ImageView& image) {
   lost.flags = kSpotNoSpot;
   if (w == image.width && h == image.height) return lost;  // the ROI would be the frame: search it as such
   ImageView roi = image.crop(u0, v0, w, h);
-  Stats stats = estimateBackground(roi, -1);
-  SpotResult r = search(image, u0, v0, roi, stats);
+  SpotResult r = image.format == PixelFormat::kMono8
+                     ? search<std::uint8_t>(image, u0, v0, roi, estimateBackground<std::uint8_t>(roi, -1))
+                     : search<std::uint16_t>(image, u0, v0, roi, estimateBackground<std::uint16_t>(roi, -1));
   if ((r.flags & kSpotNoSpot) != 0) return lost;
   // The brightest pixel on the ROI's side (and not on the frame's): the spot may lie outside, look again.
   bool side = (r.peak_u_px == u0 && u0 > 0) || (r.peak_u_px == u0 + w - 1 && u0 + w < image.width) ||
@@ -208,55 +278,98 @@ SpotResult SpotFinder::findRoi(const ImageView& image) {
 }
 
 // Background and noise: a grid of samples over the view (target_samples > 0), or its outer two-pixel frame
-// (target_samples < 0, for a tracking ROI whose centre holds the spot). Median, MAD, then mean and standard
-// deviation within ±5 robust σ (at least ±5 DN so that quantised noise is not cut).
+// (target_samples < 0, for a tracking ROI whose centre holds the spot: every fourth pixel of it, ~128 for 64 × 64).
+template <typename T>
 SpotFinder::Stats SpotFinder::estimateBackground(const ImageView& view, int target_samples) {
   std::size_t n = 0;
   const std::size_t cap = samples_.size() / 2;
-  auto take = [&](int u, int v) {
-    if (n < cap) samples_[n++] = static_cast<std::uint16_t>(view.at(u, v));
-  };
+  std::uint16_t* s = samples_.data();
   if (target_samples > 0) {
     double aspect = static_cast<double>(view.height) / view.width;
     int rows = std::clamp(static_cast<int>(std::sqrt(target_samples * aspect)), 1, view.height);
     int cols = std::clamp(target_samples / rows, 1, view.width);
     double du = static_cast<double>(view.width) / cols;
     double dv = static_cast<double>(view.height) / rows;
-    for (int j = 0; j < rows; ++j) {
-      int v = static_cast<int>((j + 0.5) * dv);
-      for (int i = 0; i < cols; ++i) take(static_cast<int>((i + 0.5) * du), v);
+    for (int j = 0; j < rows && n + cols <= cap; ++j) {
+      const T* row = rowOf<T>(view, static_cast<int>((j + 0.5) * dv));
+      for (int i = 0; i < cols; ++i) s[n++] = row[static_cast<int>((i + 0.5) * du)];
     }
   } else {
     for (int v : {0, 1, view.height - 2, view.height - 1}) {
       if (v < 0 || v >= view.height) continue;
-      for (int u = (v & 1); u < view.width; u += 2) take(u, v);
+      const T* row = rowOf<T>(view, v);
+      for (int u = (v & 1) * 2; u < view.width && n < cap; u += 4) s[n++] = row[u];
     }
-    for (int u : {0, 1, view.width - 2, view.width - 1}) {
-      if (u < 0 || u >= view.width) continue;
-      for (int v = 2 + (u & 1); v < view.height - 2; v += 2) take(u, v);
+    for (int v = 2; v < view.height - 2; v += 2) {
+      const T* row = rowOf<T>(view, v);
+      int u = (v >> 1) & 1;
+      if (n + 2 <= cap && view.width >= 4) {
+        s[n++] = row[u];
+        s[n++] = row[view.width - 2 + u];
+      }
     }
   }
+  return robustStats(n);
+}
+
+// Median and MAD of samples_[0, n), then the mean and standard deviation of the samples within ±5 robust σ of
+// the median (at least ±5 DN, so that quantised noise is not cut). A histogram when the samples span fewer than
+// histogram_.size() values (always for 8-bit), else selection.
+SpotFinder::Stats SpotFinder::robustStats(std::size_t n) {
   Stats stats;
   if (n == 0) return stats;
   std::uint16_t* s = samples_.data();
-  std::nth_element(s, s + n / 2, s + n);
-  const int median = s[n / 2];
-  std::uint16_t* d = s + cap;
-  for (std::size_t i = 0; i < n; ++i) d[i] = static_cast<std::uint16_t>(std::abs(static_cast<int>(s[i]) - median));
-  std::nth_element(d, d + n / 2, d + n);
-  const double half = 5.0 * std::max(1.4826 * d[n / 2], 1.0);
+  std::uint16_t lo = s[0], hi = s[0];
+  for (std::size_t i = 1; i < n; ++i) {
+    lo = std::min(lo, s[i]);
+    hi = std::max(hi, s[i]);
+  }
+  const std::size_t range = static_cast<std::size_t>(hi - lo) + 1;
+  const std::size_t half_n = n / 2;
+  int median = 0;
+  double mad = 0;
+  if (range <= histogram_.size()) {
+    std::uint32_t* h = histogram_.data();
+    std::fill(h, h + range, 0u);
+    for (std::size_t i = 0; i < n; ++i) ++h[s[i] - lo];
+    std::size_t cum = 0, m = 0;
+    for (; m < range; ++m) {
+      cum += h[m];
+      if (cum > half_n) break;
+    }
+    median = static_cast<int>(lo + m);
+    // The MAD: grow the deviation d until more than half the samples lie within ±d of the median.
+    cum = h[m];
+    std::size_t d = 0;
+    while (cum <= half_n) {
+      ++d;
+      if (m >= d) cum += h[m - d];
+      if (m + d < range) cum += h[m + d];
+    }
+    mad = static_cast<double>(d);
+  } else {
+    std::nth_element(s, s + half_n, s + n);
+    median = s[half_n];
+    std::uint16_t* dev = s + samples_.size() / 2;
+    for (std::size_t i = 0; i < n; ++i) {
+      dev[i] = static_cast<std::uint16_t>(std::abs(static_cast<int>(s[i]) - median));
+    }
+    std::nth_element(dev, dev + half_n, dev + n);
+    mad = dev[half_n];
+  }
+  const double half = 5.0 * std::max(1.4826 * mad, 1.0);
   double sum = 0, sum2 = 0;
-  std::size_t m = 0;
+  std::size_t count = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    double x = s[i] - median;
+    double x = static_cast<double>(s[i]) - median;
     if (std::abs(x) <= half) {
       sum += x;
       sum2 += x * x;
-      ++m;
+      ++count;
     }
   }
-  double mean = sum / static_cast<double>(m);
-  double var = m > 1 ? (sum2 - sum * mean) / static_cast<double>(m - 1) : 0.0;
+  double mean = sum / static_cast<double>(count);
+  double var = count > 1 ? (sum2 - sum * mean) / static_cast<double>(count - 1) : 0.0;
   stats.background = median + mean;
   stats.noise = std::max(std::sqrt(std::max(var, 0.0)), config_.min_noise_dn);
   return stats;
@@ -286,8 +399,10 @@ void SpotFinder::tileMaxima(const ImageView& view) {
   }
 }
 
+template <typename T>
 SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const ImageView& view, const Stats& stats) {
   const double detect = stats.background + std::max(config_.detect_sigma * stats.noise, config_.min_detect_dn);
+  const std::uint32_t detect_level = integerLevel(detect);
   SpotResult none;
   none.flags = kSpotNoSpot;
   none.background_dn = stats.background;
@@ -297,7 +412,7 @@ SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const Imag
   const int tiles = tiles_x_ * tiles_y_;
   int hot = 0;
   for (int t = 0; t < tiles; ++t) {
-    if (tile_max_[t] >= detect) {
+    if (tile_max_[t] >= detect_level) {
       tile_label_[t] = hot;
       hot_tiles_[hot] = t;
       union_parent_[hot] = hot;
@@ -337,19 +452,14 @@ SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const Imag
     Blob& blob = blobs_[root(i)];
     int t = hot_tiles_[i];
     int tu = (t % tiles_x_) * kTile, tv = (t / tiles_x_) * kTile;
-    int tu1 = std::min(view.width, tu + kTile), tv1 = std::min(view.height, tv + kTile);
-    for (int v = tv; v < tv1; ++v) {
-      for (int u = tu; u < tu1; ++u) {
-        std::uint32_t x = view.at(u, v);
-        if (x >= detect) {
-          ++blob.area;
-          if (x > blob.peak) {
-            blob.peak = x;
-            blob.peak_u = u;
-            blob.peak_v = v;
-          }
-        }
-      }
+    Scan scan;
+    scanRect<T>(view, tu, tv, std::min(view.width, tu + kTile), std::min(view.height, tv + kTile), detect_level,
+                scan);
+    blob.area += scan.area;
+    if (scan.peak > blob.peak) {
+      blob.peak = scan.peak;
+      blob.peak_u = scan.peak_u;
+      blob.peak_v = scan.peak_v;
     }
   }
   int best = -1, count = 0;
@@ -363,8 +473,8 @@ SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const Imag
   }
   if (best < 0) return none;
   Bounds view_bounds{u0, v0, u0 + view.width, v0 + view.height};
-  SpotResult r = measure(image, u0 + blobs_[best].peak_u, v0 + blobs_[best].peak_v, stats, view_bounds,
-                         blobs_[best].area);
+  SpotResult r = measure<T>(image, u0 + blobs_[best].peak_u, v0 + blobs_[best].peak_v, stats, view_bounds,
+                            blobs_[best].area);
   if (count > 1) {
     r.flags |= kSpotAmbiguous;
     r.u_px = r.v_px = r.sigma_u_px = r.sigma_v_px = SpotResult::kNaN;
@@ -372,12 +482,115 @@ SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const Imag
   return r;
 }
 
+namespace {
+
+// Bit masks of one window row: bit i set when pixel wu0 + i is at or above each of three levels.
+template <typename T>
+void rowMasks(const T* row, int n, std::uint32_t detect, std::uint32_t centroid, std::uint32_t saturation,
+              std::uint64_t& m_detect, std::uint64_t& m_centroid, std::uint64_t& m_saturated) {
+  std::uint64_t md = 0, mc = 0, ms = 0;
+  int i = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  if constexpr (sizeof(T) == 1) {
+    if (detect <= 255 && centroid <= 255 && saturation <= 255) {
+      const __m128i ld = _mm_set1_epi8(static_cast<char>(detect)), lc = _mm_set1_epi8(static_cast<char>(centroid)),
+                    ls = _mm_set1_epi8(static_cast<char>(saturation));
+      for (; i + 16 <= n; i += 16) {
+        __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + i));
+        md |= static_cast<std::uint64_t>(static_cast<unsigned>(
+                  _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_subs_epu8(ld, x), zero))))
+              << i;
+        mc |= static_cast<std::uint64_t>(static_cast<unsigned>(
+                  _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_subs_epu8(lc, x), zero))))
+              << i;
+        ms |= static_cast<std::uint64_t>(static_cast<unsigned>(
+                  _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_subs_epu8(ls, x), zero))))
+              << i;
+      }
+    }
+  }
+#endif
+  for (; i < n; ++i) {
+    const std::uint32_t x = row[i];
+    md |= static_cast<std::uint64_t>(x >= detect) << i;
+    mc |= static_cast<std::uint64_t>(x >= centroid) << i;
+    ms |= static_cast<std::uint64_t>(x >= saturation) << i;
+  }
+  m_detect = md;
+  m_centroid = mc;
+  m_saturated = ms;
+}
+
+int popcount64(std::uint64_t x) {  // without -mpopcnt, __builtin_popcountll is a library call
+  x = x - ((x >> 1) & 0x5555555555555555ull);
+  x = (x & 0x3333333333333333ull) + ((x >> 2) & 0x3333333333333333ull);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return static_cast<int>((x * 0x0101010101010101ull) >> 56);
+}
+
+// The 8-connected component of the set bits of `m` (one 64-bit mask a window row) that holds bit `col` of row
+// `row`, into `comp`. Grows from the start row down and up until a row adds nothing, then sweeps the rows it
+// reached (and one beyond) until nothing changes, for shapes that turn back.
+void growComponent(const std::uint64_t* m, std::uint64_t* comp, int rows, int row, int col) {
+  auto expand = [](std::uint64_t mask, std::uint64_t x) {
+    for (;;) {
+      std::uint64_t y = mask & (x | (x << 1) | (x >> 1));
+      if (y == x) return x;
+      x = y;
+    }
+  };
+  auto dilate = [](std::uint64_t c) { return c | (c << 1) | (c >> 1); };
+  std::fill(comp, comp + rows, 0);
+  comp[row] = expand(m[row], m[row] & (std::uint64_t{1} << col));
+  if (comp[row] == 0) return;
+  int lo = row, hi = row;
+  while (hi + 1 < rows) {
+    std::uint64_t x = expand(m[hi + 1], m[hi + 1] & dilate(comp[hi]));
+    if (x == 0) break;
+    comp[++hi] = x;
+  }
+  while (lo > 0) {
+    std::uint64_t x = expand(m[lo - 1], m[lo - 1] & dilate(comp[lo]));
+    if (x == 0) break;
+    comp[--lo] = x;
+  }
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (int pass = 0; pass < 2; ++pass) {
+      const int first = std::max(lo - 1, 0), last = std::min(hi + 1, rows - 1);
+      for (int k = first; k <= last; ++k) {
+        const int j = pass == 0 ? k : first + last - k;
+        std::uint64_t nb = comp[j];
+        if (j > 0) nb |= dilate(comp[j - 1]);
+        if (j + 1 < rows) nb |= dilate(comp[j + 1]);
+        const std::uint64_t seed = m[j] & nb;
+        if (seed == comp[j]) continue;
+        const std::uint64_t x = expand(m[j], seed);
+        if (x != comp[j]) {
+          comp[j] = x;
+          changed = true;
+          lo = std::min(lo, j);
+          hi = std::max(hi, j);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
 // `view` bounds the searched region and `detected_px` is the number of pixels above the detection level that the
 // search found in the spot's blob: more than the spot's own component holds there means another spot in the blob.
+// Components are bit masks a window row (the window is at most 63 pixels wide).
+template <typename T>
 SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, const Stats& stats,
                                const Bounds& view, int detected_px) {
   const double detect = stats.background + std::max(config_.detect_sigma * stats.noise, config_.min_detect_dn);
-  const double centroid_level = stats.background + config_.centroid_sigma * stats.noise;
+  const std::uint32_t detect_level = integerLevel(detect);
+  const std::uint32_t centroid_level =
+      std::min(detect_level, integerLevel(stats.background + config_.centroid_sigma * stats.noise));
   const std::uint32_t saturation =
       config_.saturation_dn > 0 ? std::min(config_.saturation_dn, image.saturationLevel()) : image.saturationLevel();
   const int radius = config_.max_radius_px;
@@ -386,191 +599,232 @@ SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, c
   r.noise_dn = stats.noise;
   r.background_dn = stats.background;
 
+  std::uint64_t* m_det = row_masks_.data();
+  std::uint64_t* m_cen = m_det + kMaxWindow;
+  std::uint64_t* m_sat = m_cen + kMaxWindow;
+  std::uint64_t* c_det = m_sat + kMaxWindow;
+  std::uint64_t* c_cen = c_det + kMaxWindow;
+
   int wu0 = 0, wv0 = 0, ww = 0, wh = 0;
   auto setWindow = [&](int pu, int pv) {
     wu0 = std::max(0, pu - radius);
     wv0 = std::max(0, pv - radius);
     ww = std::min(image.width - 1, pu + radius) - wu0 + 1;
     wh = std::min(image.height - 1, pv + radius) - wv0 + 1;
-  };
-  // 8-connected component above `level` from (pu, pv), marking `bit` in mask_. Returns its pixel count and
-  // reports its brightest pixel, bounding box and whether it reaches the window's side.
-  struct Fill {
-    int count = 0;
-    std::uint32_t peak = 0;
-    int peak_u = 0, peak_v = 0;
-    int u_min = 0, u_max = 0, v_min = 0, v_max = 0;
-    bool window_side = false;  // reaches a window side that is not the image border
-    bool image_border = false;
-    int saturated = 0;
-    int in_view = 0;  // pixels inside the searched region
-  };
-  auto fill = [&](int pu, int pv, double level, std::uint8_t bit) {
-    Fill f;
-    f.u_min = f.u_max = pu;
-    f.v_min = f.v_max = pv;
-    int top = 0;
-    std::size_t start = static_cast<std::size_t>(pv - wv0) * ww + (pu - wu0);
-    mask_[start] |= bit;
-    stack_[top++] = static_cast<int>(start);
-    while (top > 0) {
-      int idx = stack_[--top];
-      int u = wu0 + idx % ww, v = wv0 + idx / ww;
-      std::uint32_t x = image.at(u, v);
-      ++f.count;
-      if (u >= view.u0 && u < view.u1 && v >= view.v0 && v < view.v1) ++f.in_view;
-      if (x >= saturation) ++f.saturated;
-      if (x > f.peak) {
-        f.peak = x;
-        f.peak_u = u;
-        f.peak_v = v;
-      }
-      f.u_min = std::min(f.u_min, u);
-      f.u_max = std::max(f.u_max, u);
-      f.v_min = std::min(f.v_min, v);
-      f.v_max = std::max(f.v_max, v);
-      if (u == 0 || v == 0 || u == image.width - 1 || v == image.height - 1) f.image_border = true;
-      if ((u == wu0 && wu0 > 0) || (u == wu0 + ww - 1 && wu0 + ww < image.width) || (v == wv0 && wv0 > 0) ||
-          (v == wv0 + wh - 1 && wv0 + wh < image.height)) {
-        f.window_side = true;
-      }
-      for (int dv = -1; dv <= 1; ++dv) {
-        int nv = v + dv;
-        if (nv < wv0 || nv >= wv0 + wh) continue;
-        for (int du = -1; du <= 1; ++du) {
-          int nu = u + du;
-          if ((du == 0 && dv == 0) || nu < wu0 || nu >= wu0 + ww) continue;
-          std::size_t n = static_cast<std::size_t>(nv - wv0) * ww + (nu - wu0);
-          if ((mask_[n] & bit) != 0 || image.at(nu, nv) < level) continue;
-          mask_[n] |= bit;
-          stack_[top++] = static_cast<int>(n);
-        }
-      }
+    for (int j = 0; j < wh; ++j) {
+      rowMasks(rowOf<T>(image, wv0 + j) + wu0, ww, detect_level, centroid_level, saturation, m_det[j], m_cen[j],
+               m_sat[j]);
     }
-    return f;
+  };
+  struct Shape {
+    int count = 0, u_min = 0, u_max = 0, v_min = 0, v_max = 0;
+    bool window_side = false, image_border = false;
+  };
+  auto shapeOf = [&](const std::uint64_t* comp) {
+    Shape sh;
+    sh.u_min = ww;
+    sh.u_max = -1;
+    sh.v_min = wh;
+    sh.v_max = -1;
+    std::uint64_t any = 0;
+    for (int j = 0; j < wh; ++j) {
+      if (comp[j] == 0) continue;
+      any |= comp[j];
+      sh.count += popcount64(comp[j]);
+      sh.v_min = std::min(sh.v_min, j);
+      sh.v_max = std::max(sh.v_max, j);
+    }
+    if (any != 0) {
+      sh.u_min = __builtin_ctzll(any);
+      sh.u_max = 63 - __builtin_clzll(any);
+    }
+    const bool left = sh.u_min == 0, right = sh.u_max == ww - 1, top = sh.v_min == 0, bottom = sh.v_max == wh - 1;
+    sh.image_border = (left && wu0 == 0) || (right && wu0 + ww == image.width) || (top && wv0 == 0) ||
+                      (bottom && wv0 + wh == image.height);
+    sh.window_side = (left && wu0 > 0) || (right && wu0 + ww < image.width) || (top && wv0 > 0) ||
+                     (bottom && wv0 + wh < image.height);
+    sh.u_min += wu0;
+    sh.u_max += wu0;
+    sh.v_min += wv0;
+    sh.v_max += wv0;
+    return sh;
   };
 
   // The detection-level component; re-centre once on its brightest pixel (the start may be on its flank).
-  Fill det;
+  std::uint32_t peak = 0;
   for (int attempt = 0; attempt < 2; ++attempt) {
     setWindow(peak_u, peak_v);
-    std::fill(mask_.begin(), mask_.begin() + static_cast<std::ptrdiff_t>(ww) * wh, 0);
-    det = fill(peak_u, peak_v, detect, 1);
-    if (det.peak_u == peak_u && det.peak_v == peak_v) break;
-    peak_u = det.peak_u;
-    peak_v = det.peak_v;
+    growComponent(m_det, c_det, wh, peak_v - wv0, peak_u - wu0);
+    peak = 0;
+    int best_u = peak_u, best_v = peak_v;
+    for (int j = 0; j < wh; ++j) {
+      const T* row = rowOf<T>(image, wv0 + j) + wu0;
+      for (std::uint64_t bits = c_det[j]; bits != 0; bits &= bits - 1) {
+        int i = __builtin_ctzll(bits);
+        if (row[i] > peak) {
+          peak = row[i];
+          best_u = wu0 + i;
+          best_v = wv0 + j;
+        }
+      }
+    }
+    if (best_u == peak_u && best_v == peak_v) break;
+    if (attempt == 0) {
+      peak_u = best_u;
+      peak_v = best_v;
+    }
   }
+  const Shape det = shapeOf(c_det);
   r.peak_u_px = peak_u;
   r.peak_v_px = peak_v;
-  r.peak = det.peak;
-  r.snr = (det.peak - stats.background) / stats.noise;
+  r.peak = peak;
 
   // Pixels above the detection level in the blob but outside the component: a second spot (a hot pixel or two,
-  // fewer than min_area_px, is not one).
-  if (detected_px - det.in_view >= config_.min_area_px) r.flags |= kSpotAmbiguous;
+  // fewer than min_area_px, is not one). Count the component's pixels inside the searched region.
+  int det_in_view = 0;
+  {
+    int lo = std::clamp(view.u0 - wu0, 0, ww), hi = std::clamp(view.u1 - wu0, 0, ww);
+    std::uint64_t cols = (hi >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << hi) - 1)) &
+                         ~((std::uint64_t{1} << lo) - 1);
+    for (int j = std::max(0, view.v0 - wv0); j < std::min(wh, view.v1 - wv0); ++j) {
+      det_in_view += popcount64(c_det[j] & cols);
+    }
+  }
+  if (detected_px - det_in_view >= config_.min_area_px) r.flags |= kSpotAmbiguous;
 
-  Fill cen = fill(peak_u, peak_v, centroid_level, 2);
+  growComponent(m_cen, c_cen, wh, peak_v - wv0, peak_u - wu0);
+  const Shape cen = shapeOf(c_cen);
+  int saturated = 0;
+  for (int j = 0; j < wh; ++j) saturated += popcount64(c_cen[j] & m_sat[j]);
   r.area_px = cen.count;
-  r.saturated_px = cen.saturated;
-  if (cen.saturated > 0) r.flags |= kSpotSaturated;
+  r.saturated_px = saturated;
+  if (saturated > 0) r.flags |= kSpotSaturated;
   if (cen.image_border) r.flags |= kSpotEdge;
   if (cen.window_side || det.window_side) r.flags |= kSpotAmbiguous;  // larger than the window, or merged
 
-  // Local background: mean of a ring three pixels outside the component's box, without spot-level pixels.
-  int ring = std::min(radius, std::max({peak_u - cen.u_min, cen.u_max - peak_u, peak_v - cen.v_min,
-                                        cen.v_max - peak_v}) + 3);
+  // Local background: mean of a ring three pixels outside the component's box, without centroid-level pixels.
+  const int ring = std::min(radius, std::max({peak_u - cen.u_min, cen.u_max - peak_u, peak_v - cen.v_min,
+                                              cen.v_max - peak_v}) + 3);
   double ring_sum = 0;
   int ring_n = 0;
-  for (int j = -ring; j <= ring; ++j) {
-    int v = peak_v + j;
-    if (v < wv0 || v >= wv0 + wh) continue;
-    int step = (j == -ring || j == ring) ? 1 : 2 * ring;
-    for (int i = -ring; i <= ring; i += step) {
-      int u = peak_u + i;
-      if (u < wu0 || u >= wu0 + ww) continue;
-      std::uint32_t x = image.at(u, v);
-      if (x >= centroid_level || (mask_[static_cast<std::size_t>(v - wv0) * ww + (u - wu0)] & 2) != 0) continue;
-      ring_sum += x;
+  for (int dj = -ring; dj <= ring; ++dj) {
+    const int j = peak_v + dj - wv0;
+    if (j < 0 || j >= wh) continue;
+    const T* row = rowOf<T>(image, wv0 + j) + wu0;
+    const int step = (dj == -ring || dj == ring) ? 1 : 2 * ring;
+    for (int di = -ring; di <= ring; di += step) {
+      const int i = peak_u + di - wu0;
+      if (i < 0 || i >= ww || ((m_cen[j] >> i) & 1u) != 0) continue;
+      ring_sum += row[i];
       ++ring_n;
     }
   }
   const double background = ring_n >= 8 ? ring_sum / ring_n : stats.background;
   r.background_dn = background;
-  r.snr = (det.peak - background) / stats.noise;
+  r.snr = (peak - background) / stats.noise;
 
-  // Thresholded, background-subtracted centre of gravity over the centroid-level component.
-  double s = 0, su = 0, sv = 0, suu = 0, svv = 0;
-  for (int j = 0; j < wh; ++j) {
-    for (int i = 0; i < ww; ++i) {
-      if ((mask_[static_cast<std::size_t>(j) * ww + i] & 2) == 0) continue;
-      double w = std::max(static_cast<double>(image.at(wu0 + i, wv0 + j)) - background, 0.0);
-      double x = i + wu0 - peak_u, y = j + wv0 - peak_v;
-      s += w;
-      su += w * x;
-      sv += w * y;
-      suu += w * x * x;
-      svv += w * y * y;
+  // Thresholded, background-subtracted centre of gravity over the centroid-level component, and its 1σ:
+  // var(u) = Σ var_i (u_i − u)² / S², var_i = noise² + K·signal_i, from raw moments about the peak pixel.
+  const double noise2 = stats.noise * stats.noise, gain = config_.gain_dn_per_e;
+  double s = 0, su = 0, sv = 0, suu = 0, svv = 0, q = 0, qu = 0, qv = 0, quu = 0, qvv = 0;
+  for (int j = cen.v_min - wv0; j <= cen.v_max - wv0; ++j) {
+    const T* row = rowOf<T>(image, wv0 + j) + wu0;
+    const double y = wv0 + j - peak_v;
+    double rs = 0, rsu = 0, rsuu = 0, rq = 0, rqu = 0, rquu = 0;
+    for (std::uint64_t bits = c_cen[j]; bits != 0; bits &= bits - 1) {
+      const int i = __builtin_ctzll(bits);
+      const double w = std::max(static_cast<double>(row[i]) - background, 0.0);
+      const double var = noise2 + gain * w;
+      const double x = wu0 + i - peak_u;
+      rs += w;
+      rsu += w * x;
+      rsuu += w * x * x;
+      rq += var;
+      rqu += var * x;
+      rquu += var * x * x;
     }
+    s += rs;
+    su += rsu;
+    suu += rsuu;
+    sv += rs * y;
+    svv += rs * y * y;
+    q += rq;
+    qu += rqu;
+    quu += rquu;
+    qv += rq * y;
+    qvv += rq * y * y;
   }
   r.sum = s;
   if (!(s > 0)) {
     r.flags |= kSpotNoSpot;
+    r.u_px = r.v_px = r.sigma_u_px = r.sigma_v_px = SpotResult::kNaN;
     return r;
   }
-  double du = su / s, dv = sv / s;
+  const double du = su / s, dv = sv / s;
   r.u_px = peak_u + du;
   r.v_px = peak_v + dv;
   r.spot_sigma_px = std::sqrt(std::max(0.5 * (suu / s - du * du + svv / s - dv * dv), 0.0));
-  // Its 1σ: var(u) = Σ var_i (u_i − u)² / S², var_i = noise² + K·signal_i.
-  double vu = 0, vv = 0;
-  const double noise2 = stats.noise * stats.noise;
-  for (int j = 0; j < wh; ++j) {
-    for (int i = 0; i < ww; ++i) {
-      if ((mask_[static_cast<std::size_t>(j) * ww + i] & 2) == 0) continue;
-      double w = std::max(static_cast<double>(image.at(wu0 + i, wv0 + j)) - background, 0.0);
-      double var = noise2 + config_.gain_dn_per_e * w;
-      double x = i + wu0 - r.u_px, y = j + wv0 - r.v_px;
-      vu += var * x * x;
-      vv += var * y * y;
-    }
-  }
-  r.sigma_u_px = std::sqrt(vu) / s;
-  r.sigma_v_px = std::sqrt(vv) / s;
+  // Σ var (x − du)² = quu − 2 du qu + du² q (the pixels below the threshold, left out, make the true error
+  // somewhat larger; the refinement's 1σ has no such omission).
+  r.sigma_u_px = std::sqrt(std::max(quu - 2 * du * qu + du * du * q, 0.0)) / s;
+  r.sigma_v_px = std::sqrt(std::max(qvv - 2 * dv * qv + dv * dv * q, 0.0)) / s;
 
-  if (r.flags == 0 && config_.refine) refine(image, r, stats.noise);
+  if (r.flags == 0 && config_.refine) refine<T>(image, r, stats.noise);
   if (r.flags != 0) r.u_px = r.v_px = r.sigma_u_px = r.sigma_v_px = SpotResult::kNaN;
   return r;
 }
 
 // Gauss–Newton fit of m = B + A·ex(u)·ey(v), ex(i) the integral of a normal density of σ over pixel column i,
-// weighted by 1/(noise² + K·(m − B)). Parameters p = (u, v, σ, A, B).
+// weighted by 1/(noise² + K·(m − B)). Parameters p = (u, v, σ, A, B). The window reaches 2.5σ + 1 px from the
+// centre of gravity (beyond, a pixel holds < 0.5 % of the position information). The normal equations are summed
+// in single precision, four pixels at a time (their rounding moves the solution by ~1e-6 px); the solve and the
+// parameters are double. Starting from the centre of gravity (≈ 0.03 px off), two passes converge: a step below
+// 0.01 px leaves an error ~1e-4 px, 1 % of the bound.
+template <typename T>
 bool SpotFinder::refine(const ImageView& image, SpotResult& r, double noise) {
+  typedef float v4f __attribute__((vector_size(16)));
+  constexpr int kLanes = 4;
   double sigma0 = std::max(r.spot_sigma_px, 0.5);
-  int rf = std::clamp(static_cast<int>(std::ceil(3.0 * sigma0 + 1.0)), 3, config_.max_radius_px);
+  int rf = std::clamp(static_cast<int>(std::ceil(2.5 * sigma0 + 1.0)), 3, config_.max_radius_px);
   int cu = static_cast<int>(std::lround(r.u_px)), cv = static_cast<int>(std::lround(r.v_px));
   int u0 = std::max(0, cu - rf), u1 = std::min(image.width - 1, cu + rf);
   int v0 = std::max(0, cv - rf), v1 = std::min(image.height - 1, cv + rf);
   int nu = u1 - u0 + 1, nv = v1 - v0 + 1;
   if (nu < 5 || nv < 5) return false;
+  const int chunks = (nu + kLanes - 1) / kLanes;
+  const int npad = chunks * kLanes;
+  // Pixels as floats, rows padded to whole chunks (padding is masked out by a zero weight).
+  float* pix = fit_pixels_.data();
+  for (int j = 0; j < nv; ++j) {
+    const T* row = rowOf<T>(image, v0 + j) + u0;
+    float* out = pix + static_cast<std::size_t>(j) * npad;
+    for (int i = 0; i < nu; ++i) out[i] = static_cast<float>(row[i]);
+    for (int i = nu; i < npad; ++i) out[i] = 0.0f;
+  }
   double p[5] = {r.u_px, r.v_px, sigma0 * 1.1, r.sum, r.background_dn};
-  const double noise2 = noise * noise;
+  const float noise2 = static_cast<float>(noise * noise);
   const double gain = config_.gain_dn_per_e;
-  double* ex = fit_ex_.data();
+  const float gainf = static_cast<float>(gain);
+  // Per column (padded): fraction, its derivatives by u and σ, validity; per row: the same in v.
+  float* ex = fit_ex_.data();
+  float* dex = fit_dex_.data();
+  float* dsx = fit_dsx_.data();
+  float* valid = fit_valid_.data();
   double* ey = fit_ey_.data();
-  double* dex = fit_dex_.data();
   double* dey = fit_dey_.data();
-  double* dsx = fit_dsx_.data();
   double* dsy = fit_dsy_.data();
-  // Pixel fractions and their derivatives along one axis, from the cdf and pdf at the pixel edges.
-  auto axis = [](double c, double sg, int first, int n, double* e, double* dc, double* ds) {
-    double a = (first - 0.5 - c) / sg;
+  for (int i = 0; i < npad; ++i) valid[i] = i < nu ? 1.0f : 0.0f;
+  auto axis = [](double c, double sg, int first, int n, auto* e, auto* dc, auto* ds) {
+    using F = std::remove_pointer_t<decltype(e)>;
+    const double inv = 1.0 / sg;
+    double a = (first - 0.5 - c) * inv;
     double cdf_a = normalCdf(a), pdf_a = normalPdf(a);
     for (int k = 0; k < n; ++k) {
-      double b = a + 1.0 / sg;
+      double b = a + inv;
       double cdf_b = normalCdf(b), pdf_b = normalPdf(b);
-      e[k] = cdf_b - cdf_a;
-      dc[k] = (pdf_a - pdf_b) / sg;
-      ds[k] = (pdf_a * a - pdf_b * b) / sg;
+      e[k] = static_cast<F>(cdf_b - cdf_a);
+      dc[k] = static_cast<F>((pdf_a - pdf_b) * inv);
+      ds[k] = static_cast<F>((pdf_a * a - pdf_b * b) * inv);
       a = b;
       cdf_a = cdf_b;
       pdf_a = pdf_b;
@@ -579,33 +833,65 @@ bool SpotFinder::refine(const ImageView& image, SpotResult& r, double noise) {
   double h[5][5] = {};
   double chi2 = 0;
   bool converged = false;
-  for (int iter = 0; iter < 12; ++iter) {
+  for (int iter = 0; iter < 8 && !converged; ++iter) {
     axis(p[0], p[2], u0, nu, ex, dex, dsx);
+    for (int i = nu; i < npad; ++i) ex[i] = dex[i] = dsx[i] = 0.0f;
     axis(p[1], p[2], v0, nv, ey, dey, dsy);
-    double hh[5][5] = {};
-    double g[5] = {};
-    chi2 = 0;
+    const float amp = static_cast<float>(p[3]), bg = static_cast<float>(p[4]);
+    v4f acc[21] = {};
     for (int j = 0; j < nv; ++j) {
-      const double yj = ey[j], dyj = dey[j], syj = dsy[j];
-      for (int i = 0; i < nu; ++i) {
-        double shape = ex[i] * yj;
-        double signal = p[3] * shape;
-        double res = static_cast<double>(image.at(u0 + i, v0 + j)) - p[4] - signal;
-        double w = 1.0 / (noise2 + gain * std::max(signal, 0.0));
-        double jac[5] = {p[3] * dex[i] * yj, p[3] * ex[i] * dyj, p[3] * (dsx[i] * yj + ex[i] * syj), shape, 1.0};
-        for (int a = 0; a < 5; ++a) {
-          double wa = w * jac[a];
-          g[a] += wa * res;
-          for (int b = 0; b <= a; ++b) hh[a][b] += wa * jac[b];
-        }
-        chi2 += w * res * res;
+      const float yj = static_cast<float>(ey[j]), dyj = static_cast<float>(p[3] * dey[j]),
+                  syj = static_cast<float>(dsy[j]);
+      const float* prow = pix + static_cast<std::size_t>(j) * npad;
+      for (int c = 0; c < chunks; ++c) {
+        v4f exv, dexv, dsxv, val, pv;
+        std::memcpy(&exv, ex + c * kLanes, sizeof(v4f));
+        std::memcpy(&dexv, dex + c * kLanes, sizeof(v4f));
+        std::memcpy(&dsxv, dsx + c * kLanes, sizeof(v4f));
+        std::memcpy(&val, valid + c * kLanes, sizeof(v4f));
+        std::memcpy(&pv, prow + c * kLanes, sizeof(v4f));
+        const v4f shape = exv * yj;
+        const v4f signal = amp * shape;
+        const v4f res = pv - bg - signal;
+        const v4f positive = signal > 0.0f ? signal : 0.0f;
+        const v4f w = val / (noise2 + gainf * positive);
+        const v4f j0 = amp * dexv * yj, j1 = exv * dyj, j2 = amp * (dsxv * yj + exv * syj);
+        const v4f w0 = w * j0, w1 = w * j1, w2 = w * j2, w3 = w * shape;
+        acc[0] += w0 * res;
+        acc[1] += w1 * res;
+        acc[2] += w2 * res;
+        acc[3] += w3 * res;
+        acc[4] += w * res;
+        acc[5] += w0 * j0;
+        acc[6] += w1 * j0;
+        acc[7] += w1 * j1;
+        acc[8] += w2 * j0;
+        acc[9] += w2 * j1;
+        acc[10] += w2 * j2;
+        acc[11] += w3 * j0;
+        acc[12] += w3 * j1;
+        acc[13] += w3 * j2;
+        acc[14] += w3 * shape;
+        acc[15] += w0;
+        acc[16] += w1;
+        acc[17] += w2;
+        acc[18] += w3;
+        acc[19] += w;
+        acc[20] += w * res * res;
       }
     }
-    for (int a = 0; a < 5; ++a) {
-      for (int b = 0; b < a; ++b) hh[b][a] = hh[a][b];
+    double sums[21];
+    for (int k = 0; k < 21; ++k) {
+      sums[k] = static_cast<double>(acc[k][0]) + static_cast<double>(acc[k][1]) + static_cast<double>(acc[k][2]) +
+                static_cast<double>(acc[k][3]);
     }
-    std::memcpy(h, hh, sizeof(h));
-    if (converged) break;  // h now holds the information at the solution
+    double g[5] = {sums[0], sums[1], sums[2], sums[3], sums[4]};
+    const int lower[15][2] = {{0, 0}, {1, 0}, {1, 1}, {2, 0}, {2, 1}, {2, 2}, {3, 0}, {3, 1},
+                              {3, 2}, {3, 3}, {4, 0}, {4, 1}, {4, 2}, {4, 3}, {4, 4}};
+    for (int k = 0; k < 15; ++k) h[lower[k][0]][lower[k][1]] = h[lower[k][1]][lower[k][0]] = sums[5 + k];
+    chi2 = sums[20];
+    double hh[5][5];
+    std::memcpy(hh, h, sizeof(h));  // h stays: the information at this pass's parameters, for the covariance
     if (!choleskySolve(hh, g)) return false;
     p[0] += g[0];
     p[1] += g[1];
@@ -613,7 +899,7 @@ bool SpotFinder::refine(const ImageView& image, SpotResult& r, double noise) {
     p[3] += g[3];
     p[4] += g[4];
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !(p[3] > 0)) return false;
-    if (std::abs(g[0]) < 1e-4 && std::abs(g[1]) < 1e-4) converged = true;
+    converged = std::abs(g[0]) < 0.01 && std::abs(g[1]) < 0.01;
   }
   if (!converged) return false;
   if (std::abs(p[0] - r.u_px) > 1.0 || std::abs(p[1] - r.v_px) > 1.0) return false;

@@ -82,7 +82,7 @@ struct SpotFinderConfig {
   double centroid_sigma = 3.0;          // centroid threshold: background + this × noise
   double min_noise_dn = 0.5;            // noise floor (a constant or heavily quantised image has ~0)
   int min_area_px = 3;                  // smaller blobs above the detection threshold are hot pixels or noise
-  int max_radius_px = 16;               // half-size of the analysis window; larger spots are flagged ambiguous
+  int max_radius_px = 16;               // half-size of the analysis window (≤ 31); larger spots are flagged ambiguous
   std::uint32_t saturation_dn = 0;      // pixels at or above are saturated; 0: the format's full scale
   double gain_dn_per_e = 0.0;           // camera gain K for the shot noise of the spot (σ² = noise² + K·signal);
                                         // 0: unknown, the fit's residuals scale the uncertainty instead
@@ -116,17 +116,23 @@ class SpotFinder {
     int area = 0;
   };
 
-  SpotResult findFull(const ImageView& image);
-  SpotResult findRoi(const ImageView& image);
-  // Candidates in `view` (a frame or an ROI crop, at offset u0, v0 of `image`).
-  SpotResult search(const ImageView& image, int u0, int v0, const ImageView& view, const Stats& stats);
-  Stats estimateBackground(const ImageView& view, int target_samples);
-  void tileMaxima(const ImageView& view);
   struct Bounds {
     int u0, v0, u1, v1;  // [u0, u1) × [v0, v1)
   };
+
+  SpotResult findFull(const ImageView& image);
+  SpotResult findRoi(const ImageView& image);
+  // Candidates in `view` (a frame or an ROI crop, at offset u0, v0 of `image`); T is the pixel word.
+  template <typename T>
+  SpotResult search(const ImageView& image, int u0, int v0, const ImageView& view, const Stats& stats);
+  template <typename T>
+  Stats estimateBackground(const ImageView& view, int target_samples);
+  Stats robustStats(std::size_t n);
+  void tileMaxima(const ImageView& view);
+  template <typename T>
   SpotResult measure(const ImageView& image, int peak_u, int peak_v, const Stats& stats, const Bounds& view,
                      int detected_px);
+  template <typename T>
   bool refine(const ImageView& image, SpotResult& result, double noise);
   void ensureCapacity(int width, int height);
 
@@ -136,15 +142,17 @@ class SpotFinder {
 
   // Work buffers, sized in the constructor and grown only for larger frames.
   std::vector<std::uint16_t> samples_;
+  std::vector<std::uint32_t> histogram_;
   std::vector<std::uint8_t> colmax_;  // one band's column maxima (bytes or 16-bit words)
   std::vector<std::uint16_t> tile_max_;
   std::vector<int> tile_label_;
   std::vector<int> hot_tiles_;
   std::vector<int> union_parent_;
   std::vector<Blob> blobs_;
-  std::vector<std::uint8_t> mask_;    // analysis window: 1 detect component, 2 centroid component
-  std::vector<int> stack_;            // flood fill
-  std::vector<double> fit_ex_, fit_ey_, fit_dex_, fit_dey_, fit_dsx_, fit_dsy_;
+  static constexpr int kMaxWindow = 63;  // analysis window side (components are 64-bit row masks)
+  std::vector<std::uint64_t> row_masks_;  // window rows: levels reached, and the two components
+  std::vector<float> fit_pixels_, fit_ex_, fit_dex_, fit_dsx_, fit_valid_;  // refinement, along u (padded)
+  std::vector<double> fit_ey_, fit_dey_, fit_dsy_;                       // along v
   int tiles_x_ = 0, tiles_y_ = 0;
 };
 
