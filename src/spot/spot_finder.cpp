@@ -14,7 +14,8 @@ namespace tsattitude::spot {
 
 namespace {
 
-constexpr int kTile = 32;  // tile side of the candidate pass
+constexpr int kTile = 32;     // tile side of the candidate pass over a frame
+constexpr int kRoiTile = 16;  // … and over a tracking ROI (fewer pixels to scan around the spot)
 constexpr double kInvSqrt2 = 0.70710678118654752440;
 constexpr double kInvSqrt2Pi = 0.39894228040143267794;
 
@@ -60,7 +61,15 @@ void maxInto(std::uint16_t* colmax, const std::uint16_t* row, int width) {
 
 std::uint16_t reduceMax(const std::uint8_t* p, int n) {
 #if defined(__SSE2__)
-  if (n == kTile) {
+  if (n == 16) {
+    __m128i m = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+    m = _mm_max_epu8(m, _mm_srli_si128(m, 8));
+    m = _mm_max_epu8(m, _mm_srli_si128(m, 4));
+    m = _mm_max_epu8(m, _mm_srli_si128(m, 2));
+    m = _mm_max_epu8(m, _mm_srli_si128(m, 1));
+    return static_cast<std::uint16_t>(_mm_cvtsi128_si32(m) & 0xff);
+  }
+  if (n == 32) {
     __m128i m = _mm_max_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)),
                              _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16)));
     m = _mm_max_epu8(m, _mm_srli_si128(m, 8));
@@ -152,6 +161,50 @@ std::uint32_t integerLevel(double level) {
 double normalCdf(double x) { return 0.5 * std::erfc(-x * kInvSqrt2); }
 double normalPdf(double x) { return kInvSqrt2Pi * std::exp(-0.5 * x * x); }
 
+// Φ and φ by cubic Hermite interpolation in a table over [−kNormalRange, kNormalRange] with step 1/64 (the
+// derivatives are φ and −xφ, exact at the nodes): error < 1e-9 in both, a tenth of the cost of erfc and exp.
+// Beyond the range Φ is 0 or 1 and φ is 0 (below 1e-14).
+constexpr double kNormalRange = 8.0;
+constexpr int kNormalPerUnit = 64;
+constexpr int kNormalNodes = static_cast<int>(2 * kNormalRange) * kNormalPerUnit + 1;
+struct NormalTable {
+  double cdf[kNormalNodes];
+  double pdf[kNormalNodes];
+  NormalTable() {
+    for (int k = 0; k < kNormalNodes; ++k) {
+      double x = -kNormalRange + static_cast<double>(k) / kNormalPerUnit;
+      cdf[k] = normalCdf(x);
+      pdf[k] = normalPdf(x);
+    }
+  }
+};
+const NormalTable& normalTable() {
+  static const NormalTable table;
+  return table;
+}
+
+inline void normalCdfPdf(const NormalTable& t, double x, double& cdf, double& pdf) {
+  double pos = (x + kNormalRange) * kNormalPerUnit;
+  if (!(pos >= 0.0)) {
+    cdf = 0.0;
+    pdf = 0.0;
+    return;
+  }
+  if (pos >= kNormalNodes - 1) {
+    cdf = 1.0;
+    pdf = 0.0;
+    return;
+  }
+  const int k = static_cast<int>(pos);
+  const double f = pos - k, h = 1.0 / kNormalPerUnit;
+  const double x0 = -kNormalRange + static_cast<double>(k) * h, x1 = x0 + h;
+  const double f2 = f * f, f3 = f2 * f;
+  const double h00 = 2 * f3 - 3 * f2 + 1, h10 = f3 - 2 * f2 + f, h01 = -2 * f3 + 3 * f2, h11 = f3 - f2;
+  const double p0 = t.pdf[k], p1 = t.pdf[k + 1];
+  cdf = h00 * t.cdf[k] + h10 * h * p0 + h01 * t.cdf[k + 1] + h11 * h * p1;
+  pdf = h00 * p0 + h10 * h * (-x0 * p0) + h01 * p1 + h11 * h * (-x1 * p1);
+}
+
 // Solves the symmetric positive definite n×n system a·x = b in place (Cholesky); false if not positive definite.
 template <int N>
 bool choleskySolve(double (&a)[N][N], double (&b)[N]) {
@@ -209,12 +262,15 @@ SpotFinder::SpotFinder(const SpotFinderConfig& config) : config_(config) {
   for (auto* v : {&fit_ex_, &fit_dex_, &fit_dsx_, &fit_valid_}) v->resize(padded);
   for (auto* v : {&fit_ey_, &fit_dey_, &fit_dsy_}) v->resize(padded);
   samples_.resize(2 * 4096);
+  (void)normalTable();  // built once, here rather than in the first find()
   histogram_.resize(16384);
   ensureCapacity(std::max(config_.max_width, 1), std::max(config_.max_height, 1));
 }
 
 void SpotFinder::ensureCapacity(int width, int height) {
   std::size_t tiles = static_cast<std::size_t>((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile);
+  std::size_t roi = 2 * static_cast<std::size_t>(config_.roi_radius_px) / kRoiTile + 1;
+  tiles = std::max(tiles, roi * roi);
   if (colmax_.size() < static_cast<std::size_t>(width) * 2) colmax_.resize(static_cast<std::size_t>(width) * 2);
   if (tile_max_.size() < tiles) {
     tile_max_.resize(tiles);
@@ -375,20 +431,21 @@ SpotFinder::Stats SpotFinder::robustStats(std::size_t n) {
   return stats;
 }
 
-void SpotFinder::tileMaxima(const ImageView& view) {
-  tiles_x_ = (view.width + kTile - 1) / kTile;
-  tiles_y_ = (view.height + kTile - 1) / kTile;
+void SpotFinder::tileMaxima(const ImageView& view, int tile) {
+  tile_ = tile;
+  tiles_x_ = (view.width + tile - 1) / tile;
+  tiles_y_ = (view.height + tile - 1) / tile;
   auto pass = [&](auto* colmax) {
     using T = std::remove_pointer_t<decltype(colmax)>;
     for (int ty = 0; ty < tiles_y_; ++ty) {
-      int v_begin = ty * kTile;
-      int v_end = std::min(view.height, v_begin + kTile);
+      int v_begin = ty * tile;
+      int v_end = std::min(view.height, v_begin + tile);
       std::memcpy(colmax, rowOf<T>(view, v_begin), static_cast<std::size_t>(view.width) * sizeof(T));
       for (int v = v_begin + 1; v < v_end; ++v) maxInto(colmax, rowOf<T>(view, v), view.width);
       std::uint16_t* out = tile_max_.data() + static_cast<std::size_t>(ty) * tiles_x_;
       for (int tx = 0; tx < tiles_x_; ++tx) {
-        int u_begin = tx * kTile;
-        out[tx] = reduceMax(colmax + u_begin, std::min(kTile, view.width - u_begin));
+        int u_begin = tx * tile;
+        out[tx] = reduceMax(colmax + u_begin, std::min(tile, view.width - u_begin));
       }
     }
   };
@@ -408,7 +465,7 @@ SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const Imag
   none.background_dn = stats.background;
   none.noise_dn = stats.noise;
 
-  tileMaxima(view);
+  tileMaxima(view, u0 == 0 && v0 == 0 && view.width == image.width && view.height == image.height ? kTile : kRoiTile);
   const int tiles = tiles_x_ * tiles_y_;
   int hot = 0;
   for (int t = 0; t < tiles; ++t) {
@@ -451,9 +508,9 @@ SpotResult SpotFinder::search(const ImageView& image, int u0, int v0, const Imag
   for (int i = 0; i < hot; ++i) {
     Blob& blob = blobs_[root(i)];
     int t = hot_tiles_[i];
-    int tu = (t % tiles_x_) * kTile, tv = (t / tiles_x_) * kTile;
+    int tu = (t % tiles_x_) * tile_, tv = (t / tiles_x_) * tile_;
     Scan scan;
-    scanRect<T>(view, tu, tv, std::min(view.width, tu + kTile), std::min(view.height, tv + kTile), detect_level,
+    scanRect<T>(view, tu, tv, std::min(view.width, tu + tile_), std::min(view.height, tv + tile_), detect_level,
                 scan);
     blob.area += scan.area;
     if (scan.peak > blob.peak) {
@@ -814,14 +871,17 @@ bool SpotFinder::refine(const ImageView& image, SpotResult& r, double noise) {
   double* dey = fit_dey_.data();
   double* dsy = fit_dsy_.data();
   for (int i = 0; i < npad; ++i) valid[i] = i < nu ? 1.0f : 0.0f;
-  auto axis = [](double c, double sg, int first, int n, auto* e, auto* dc, auto* ds) {
+  const NormalTable& table = normalTable();
+  auto axis = [&table](double c, double sg, int first, int n, auto* e, auto* dc, auto* ds) {
     using F = std::remove_pointer_t<decltype(e)>;
     const double inv = 1.0 / sg;
     double a = (first - 0.5 - c) * inv;
-    double cdf_a = normalCdf(a), pdf_a = normalPdf(a);
+    double cdf_a, pdf_a;
+    normalCdfPdf(table, a, cdf_a, pdf_a);
     for (int k = 0; k < n; ++k) {
       double b = a + inv;
-      double cdf_b = normalCdf(b), pdf_b = normalPdf(b);
+      double cdf_b, pdf_b;
+      normalCdfPdf(table, b, cdf_b, pdf_b);
       e[k] = static_cast<F>(cdf_b - cdf_a);
       dc[k] = static_cast<F>((pdf_a - pdf_b) * inv);
       ds[k] = static_cast<F>((pdf_a * a - pdf_b * b) * inv);

@@ -3,7 +3,8 @@
 // Method (docs/performance.md has the figures):
 //  1. Background and noise from a sparse sample of the frame (median, then mean and standard deviation of the
 //     samples within ±5 robust σ of it), so a spot, a ghost or a few hot pixels do not move them.
-//  2. One pass over the frame computes the maximum of every 32×32 tile (SIMD, memory-bound). Tiles above the
+//  2. One pass over the frame computes the maximum of every 32×32 tile (16×16 in a tracking ROI; SIMD,
+//     memory-bound). Tiles above the
 //     detection threshold (background + detect_sigma·noise, and at least min_detect_dn above it) are
 //     grouped into 8-connected blobs; a blob with fewer than min_area_px pixels above the threshold is a hot pixel
 //     or noise and ignored. The blob with the brightest pixel is the spot; any other blob makes it ambiguous.
@@ -128,7 +129,7 @@ class SpotFinder {
   template <typename T>
   Stats estimateBackground(const ImageView& view, int target_samples);
   Stats robustStats(std::size_t n);
-  void tileMaxima(const ImageView& view);
+  void tileMaxima(const ImageView& view, int tile);
   template <typename T>
   SpotResult measure(const ImageView& image, int peak_u, int peak_v, const Stats& stats, const Bounds& view,
                      int detected_px);
@@ -153,7 +154,7 @@ class SpotFinder {
   std::vector<std::uint64_t> row_masks_;  // window rows: levels reached, and the two components
   std::vector<float> fit_pixels_, fit_ex_, fit_dex_, fit_dsx_, fit_valid_;  // refinement, along u (padded)
   std::vector<double> fit_ey_, fit_dey_, fit_dsy_;                       // along v
-  int tiles_x_ = 0, tiles_y_ = 0;
+  int tile_ = 32, tiles_x_ = 0, tiles_y_ = 0;
 };
 
 }  // namespace tsattitude::spot
