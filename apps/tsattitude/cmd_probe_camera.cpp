@@ -4,8 +4,9 @@
 
 #include "tsattitude/base/clock.h"
 #include "tsattitude/camera/frame_source.h"
-#include "spot_centroid.h"
+#include "tsattitude/spot/spot_finder.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -59,7 +60,12 @@ int runProbeCamera(const ProbeCameraOptions& options) {
   auto gain = source.gain();
   std::printf("configured: rate %s Hz, exposure %s us, gain %s\n", rate.ok() ? fixed(*rate, 3).c_str() : "n/a",
               exposure.ok() ? fixed(*exposure, 1).c_str() : "n/a", gain.ok() ? fixed(*gain, 2).c_str() : "n/a");
-  std::printf("%8s %10s %14s %10s %10s %8s %8s\n", "seq", "device_id", "host_s", "u_px", "v_px", "peak", "spot");
+  std::printf("%8s %10s %14s %10s %10s %8s %8s %8s %s\n", "seq", "device_id", "host_s", "u_px", "v_px", "sigma_u",
+              "sigma_v", "peak", "spot");
+  spot::SpotFinderConfig finder_config;
+  finder_config.max_width = std::max(format.width, 1);
+  finder_config.max_height = std::max(format.height, 1);
+  spot::SpotFinder finder(finder_config);
 
   int received = 0;
   MonoNs first_ns = 0, last_ns = 0;
@@ -81,11 +87,13 @@ int runProbeCamera(const ProbeCameraOptions& options) {
     const camera::Frame& frame = lease->frame();
     if (received == 0) first_ns = frame.host_timestamp_ns;
     last_ns = frame.host_timestamp_ns;
-    const SpotCentroid spot = findSpotCentroid(frame);
-    std::printf("%8llu %10llu %14s %10s %10s %8u %8s\n", static_cast<unsigned long long>(frame.sequence),
+    const spot::SpotResult spot = finder.find(frame.view());
+    const bool ok = spot.valid();
+    std::printf("%8llu %10llu %14s %10s %10s %8s %8s %8.0f %s\n", static_cast<unsigned long long>(frame.sequence),
                 static_cast<unsigned long long>(frame.device_frame_id), fixed(frame.host_timestamp_ns * 1e-9, 6).c_str(),
-                spot.valid ? fixed(spot.u_px, 3).c_str() : "-", spot.valid ? fixed(spot.v_px, 3).c_str() : "-",
-                spot.peak, spot.valid ? "yes" : "no");
+                ok ? fixed(spot.u_px, 3).c_str() : "-", ok ? fixed(spot.v_px, 3).c_str() : "-",
+                ok ? fixed(spot.sigma_u_px, 4).c_str() : "-", ok ? fixed(spot.sigma_v_px, 4).c_str() : "-", spot.peak,
+                ok ? "ok" : spot.flagsText().c_str());
     ++received;
   }
   const camera::SourceStats stats = source.stats();

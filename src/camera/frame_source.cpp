@@ -3,28 +3,6 @@
 
 namespace tsattitude::camera {
 
-int bitsPerPixelValue(PixelFormat format) {
-  switch (format) {
-    case PixelFormat::kMono8: return 8;
-    case PixelFormat::kMono10: return 10;
-    case PixelFormat::kMono12: return 12;
-    case PixelFormat::kMono16: return 16;
-  }
-  return 8;
-}
-
-int bytesPerPixel(PixelFormat format) { return format == PixelFormat::kMono8 ? 1 : 2; }
-
-std::string_view pixelFormatName(PixelFormat format) {
-  switch (format) {
-    case PixelFormat::kMono8: return "Mono8";
-    case PixelFormat::kMono10: return "Mono10";
-    case PixelFormat::kMono12: return "Mono12";
-    case PixelFormat::kMono16: return "Mono16";
-  }
-  return "?";
-}
-
 std::string_view sourceStateName(SourceState state) {
   switch (state) {
     case SourceState::kStopped: return "stopped";

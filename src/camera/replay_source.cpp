@@ -1,14 +1,12 @@
 // The replay backend: a directory of frames (.pgm, .png, .tif/.tiff, read in file-name order) served as a camera
 // at a chosen rate, looping or once. Every frame is decoded into memory at open (at most kMaxBytes), so serving
-// allocates nothing; leases point into that memory. PGM is read here (8-bit, or 16-bit big-endian as Netpbm
-// defines it, maxval giving the bit depth); PNG and TIFF through OpenCV's imgcodecs (8- or 16-bit grey only).
-// All frames must share the first one's size and depth. Frame ids are the file indices; the device timestamp is
+// allocates nothing; leases point into that memory. Files are read by the spot module's loadImage (8-bit files
+// are Mono8; 16-bit files Mono16, or Mono10/Mono12 when the config's pixel_format says the camera had that many
+// bits). All frames must share the first one's size and depth. Frame ids are the file indices; the device timestamp is
 // index / rate (0 without a rate).
 #include "tsattitude/camera/frame_source.h"
 
-#include "tsattitude/base/file.h"
-
-#include <opencv2/imgcodecs.hpp>
+#include "tsattitude/spot/image_file.h"
 
 #include <time.h>
 
@@ -25,108 +23,6 @@ namespace tsattitude::camera {
 namespace {
 
 constexpr std::size_t kMaxBytes = std::size_t{2} << 30;
-
-struct Image {
-  int width = 0;
-  int height = 0;
-  PixelFormat format = PixelFormat::kMono8;
-  std::vector<std::uint8_t> pixels;  // rows of width · bytesPerPixel, 16-bit little-endian
-};
-
-PixelFormat formatForMaxValue(unsigned max_value) {
-  if (max_value <= 255) return PixelFormat::kMono8;
-  if (max_value <= 1023) return PixelFormat::kMono10;
-  if (max_value <= 4095) return PixelFormat::kMono12;
-  return PixelFormat::kMono16;
-}
-
-// Netpbm P5: "P5" whitespace width whitespace height whitespace maxval, one whitespace, then the raster.
-Result<Image> readPgm(const std::string& path) {
-  auto text = readFile(path);
-  if (!text.ok()) return text.error();
-  const std::string& d = *text;
-  std::size_t pos = 0;
-  auto skipSpaceAndComments = [&] {
-    while (pos < d.size()) {
-      if (d[pos] == '#') {
-        while (pos < d.size() && d[pos] != '\n') ++pos;
-      } else if (std::isspace(static_cast<unsigned char>(d[pos])) != 0) {
-        ++pos;
-      } else {
-        break;
-      }
-    }
-  };
-  auto readNumber = [&](unsigned& out) {
-    skipSpaceAndComments();
-    const std::size_t start = pos;
-    unsigned long value = 0;
-    while (pos < d.size() && std::isdigit(static_cast<unsigned char>(d[pos])) != 0 && pos - start < 9) {
-      value = value * 10 + static_cast<unsigned>(d[pos] - '0');
-      ++pos;
-    }
-    out = static_cast<unsigned>(value);
-    return pos > start;
-  };
-  if (d.size() < 2 || d[0] != 'P' || d[1] != '5') return makeError(path + ": not a binary PGM (P5)");
-  pos = 2;
-  unsigned width = 0, height = 0, max_value = 0;
-  if (!readNumber(width) || !readNumber(height) || !readNumber(max_value) || pos >= d.size() ||
-      std::isspace(static_cast<unsigned char>(d[pos])) == 0) {
-    return makeError(path + ": bad PGM header");
-  }
-  ++pos;
-  if (width == 0 || height == 0 || width > 65535 || height > 65535 || max_value == 0 || max_value > 65535) {
-    return makeError(path + ": PGM size or maxval out of range");
-  }
-  Image image;
-  image.width = static_cast<int>(width);
-  image.height = static_cast<int>(height);
-  image.format = formatForMaxValue(max_value);
-  const std::size_t n = static_cast<std::size_t>(width) * height;
-  const std::size_t bytes = n * (max_value > 255 ? 2 : 1);
-  if (d.size() - pos < bytes) {
-    return makeError(path + ": PGM raster has " + std::to_string(d.size() - pos) + " bytes, header says " +
-                     std::to_string(bytes));
-  }
-  image.pixels.resize(bytes);
-  if (max_value <= 255) {
-    std::memcpy(image.pixels.data(), d.data() + pos, bytes);
-  } else {
-    for (std::size_t i = 0; i < n; ++i) {  // big-endian in the file, little-endian in a Frame
-      image.pixels[2 * i] = static_cast<std::uint8_t>(d[pos + 2 * i + 1]);
-      image.pixels[2 * i + 1] = static_cast<std::uint8_t>(d[pos + 2 * i]);
-    }
-  }
-  return image;
-}
-
-Result<Image> readWithOpenCv(const std::string& path) {
-  cv::Mat mat = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
-  if (mat.empty()) return makeError(path + ": cannot decode the image");
-  if (mat.depth() != CV_8U && mat.depth() != CV_16U) return makeError(path + ": neither 8- nor 16-bit grey");
-  Image image;
-  image.width = mat.cols;
-  image.height = mat.rows;
-  const bool wide = mat.depth() == CV_16U;
-  image.format = wide ? PixelFormat::kMono16 : PixelFormat::kMono8;
-  const std::size_t row_bytes = static_cast<std::size_t>(mat.cols) * (wide ? 2 : 1);
-  image.pixels.resize(row_bytes * static_cast<std::size_t>(mat.rows));
-  for (int v = 0; v < mat.rows; ++v) {
-    const std::uint8_t* src = mat.ptr<std::uint8_t>(v);
-    std::uint8_t* dst = image.pixels.data() + row_bytes * static_cast<std::size_t>(v);
-    if (!wide) {
-      std::memcpy(dst, src, row_bytes);
-    } else {
-      const auto* words = reinterpret_cast<const std::uint16_t*>(src);
-      for (int u = 0; u < mat.cols; ++u) {
-        dst[2 * u] = static_cast<std::uint8_t>(words[u] & 0xff);
-        dst[2 * u + 1] = static_cast<std::uint8_t>(words[u] >> 8);
-      }
-    }
-  }
-  return image;
-}
 
 std::string lowerExtension(const std::filesystem::path& p) {
   std::string ext = p.extension().string();
@@ -154,23 +50,27 @@ class ReplaySource final : public FrameSource {
     std::sort(files.begin(), files.end());
     std::size_t total = 0;
     for (const auto& file : files) {
-      auto image = lowerExtension(file) == ".pgm" ? readPgm(file.string()) : readWithOpenCv(file.string());
+      spot::LoadOptions options;
+      if (config_.pixel_format == PixelFormat::kMono10) options.bits_16 = 10;
+      if (config_.pixel_format == PixelFormat::kMono12) options.bits_16 = 12;
+      auto image = spot::loadImage(file.string(), options);
       if (!image.ok()) return makeError("replay: " + image.message());
-      if (!images_.empty() && (image->width != images_[0].width || image->height != images_[0].height ||
-                               image->format != images_[0].format)) {
-        return makeError("replay: " + file.string() + ": " + std::to_string(image->width) + "x" +
-                         std::to_string(image->height) + " " + std::string(pixelFormatName(image->format)) +
-                         " differs from the first frame's " + std::to_string(images_[0].width) + "x" +
-                         std::to_string(images_[0].height) + " " + std::string(pixelFormatName(images_[0].format)));
+      if (!images_.empty() && (image->width() != images_[0].width() || image->height() != images_[0].height() ||
+                               image->format() != images_[0].format())) {
+        return makeError("replay: " + file.string() + ": " + std::to_string(image->width()) + "x" +
+                         std::to_string(image->height()) + " " + pixelFormatName(image->format()) +
+                         " differs from the first frame's " + std::to_string(images_[0].width()) + "x" +
+                         std::to_string(images_[0].height()) + " " + pixelFormatName(images_[0].format()));
       }
-      total += image->pixels.size();
+      total += image->view().stride_bytes * static_cast<std::size_t>(image->height());
       if (total > kMaxBytes) return makeError("replay " + config_.device + ": frames exceed 2 GiB");
       images_.push_back(std::move(*image));
     }
-    format_.width = images_[0].width;
-    format_.height = images_[0].height;
-    format_.pixel_format = images_[0].format;
-    format_.stride_bytes = static_cast<std::size_t>(format_.width) * bytesPerPixel(format_.pixel_format);
+    const spot::ImageView first = images_[0].view();
+    format_.width = first.width;
+    format_.height = first.height;
+    format_.pixel_format = first.format;
+    format_.stride_bytes = first.stride_bytes;
     slot_count_ = static_cast<std::size_t>(config_.buffer_count);
     slots_ = std::make_unique<Slot[]>(slot_count_);
     return {};
@@ -209,13 +109,13 @@ class ReplaySource final : public FrameSource {
       ++underruns_;
       return FrameLease{};  // every pooled frame is held by the consumer
     }
-    const Image& image = images_[next_index_ % images_.size()];
+    const spot::ImageView image = images_[next_index_ % images_.size()].view();
     Slot& s = slots_[static_cast<std::size_t>(slot)];
     s.leased = true;
-    s.frame.data = image.pixels.data();
+    s.frame.data = image.data;
     s.frame.width = image.width;
     s.frame.height = image.height;
-    s.frame.stride_bytes = format_.stride_bytes;
+    s.frame.stride_bytes = image.stride_bytes;
     s.frame.format = image.format;
     s.frame.sequence = delivered_++;
     s.frame.device_frame_id = next_index_;
@@ -265,7 +165,7 @@ class ReplaySource final : public FrameSource {
   }
 
   SourceConfig config_;
-  std::vector<Image> images_;
+  std::vector<spot::OwnedImage> images_;
   std::unique_ptr<Slot[]> slots_;
   std::size_t slot_count_ = 0;
   SourceFormat format_;

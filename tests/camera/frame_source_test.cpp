@@ -31,10 +31,10 @@ TEST(SourceSpec, RejectsUnknownOrEmpty) {
 }
 
 TEST(PixelFormat, BitsAndBytes) {
-  EXPECT_EQ(bitsPerPixelValue(PixelFormat::kMono12), 12);
+  EXPECT_EQ(bitsPerPixel(PixelFormat::kMono12), 12);
   EXPECT_EQ(bytesPerPixel(PixelFormat::kMono8), 1);
   EXPECT_EQ(bytesPerPixel(PixelFormat::kMono10), 2);
-  EXPECT_EQ(pixelFormatName(PixelFormat::kMono16), "Mono16");
+  EXPECT_EQ(std::string(pixelFormatName(PixelFormat::kMono16)), "Mono16");
 }
 
 TEST(FrameSource, RejectsAnUnusablePool) {

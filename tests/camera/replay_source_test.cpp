@@ -90,11 +90,13 @@ TEST_F(ReplayDir, LoopsAndPacesAtTheChosenRate) {
   EXPECT_EQ(source.state(), SourceState::kStreaming);
 }
 
-TEST_F(ReplayDir, SixteenBitPgmIsBigEndianOnDiskAndItsMaxvalGivesTheDepth) {
+TEST_F(ReplayDir, SixteenBitPgmIsBigEndianOnDiskAndTheConfigGivesTheDepth) {
   std::string data = "P5 2 1 4095\n";
   data += std::string("\x0a\xbc\x00\x07", 4);  // 0x0abc, 0x0007
   ASSERT_TRUE(writeFileAtomically((dir_ / "x.pgm").string(), data).ok());
-  auto opened = openFrameSource(config(false));
+  SourceConfig c = config(false);
+  c.pixel_format = PixelFormat::kMono12;  // a 12-bit camera's frames: saturation at 4095, not 65535
+  auto opened = openFrameSource(c);
   ASSERT_TRUE(opened.ok()) << opened.message();
   EXPECT_EQ((*opened)->format().pixel_format, PixelFormat::kMono12);
   ASSERT_TRUE((*opened)->start().ok());

@@ -7,10 +7,12 @@
 // centre of a pixel-integrated Gaussian under Poisson + read noise is ≈ √((σ² + 1/12)/N) ≈ 0.0022 px a axis. The
 // estimator used here, the background-subtracted centre of mass over a 13×13 window, has the standard deviation
 // √(Σ x²·var_i)/N, computed below from the same noise model (≈ 0.0023 px, within 10 % of the bound); 0.02 px is
-// more than 8 of those, so with 2·30 axis-frames the chance that noise alone breaks it is < 10⁻¹⁴. A frame whose
-// pixels were torn, shifted, stale or paired with the wrong truth fails by far more.
+// more than 8 of those, so with 2·30 axis-frames the chance that noise alone breaks it is < 10⁻¹⁴. The spot
+// module's SpotFinder (Gaussian fit, which reaches the bound) is held to the same 0.02 px. A frame whose pixels
+// were torn, shifted, stale or paired with the wrong truth fails by far more.
 #include "tsattitude/camera/frame_source.h"
 #include "tsattitude/sim/sim_camera.h"
+#include "tsattitude/spot/spot_finder.h"
 
 #include <gtest/gtest.h>
 
@@ -117,8 +119,11 @@ TEST(SimCameraCentroid, EveryReceivedFrameMatchesItsRenderedTruthTo002Px) {
   ASSERT_TRUE(source.start().ok());
   ASSERT_EQ(source.format().pixel_format, PixelFormat::kMono16);
 
+  spot::SpotFinderConfig finder_config;
+  finder_config.gain_dn_per_e = 1.0;
+  spot::SpotFinder finder(finder_config);
   int checked = 0;
-  double worst = 0.0;
+  double worst = 0.0, worst_finder = 0.0;
   const MonoNs deadline = monotonicNowNs() + 30 * kSecond;
   while (checked < 30 && monotonicNowNs() < deadline) {
     auto lease = source.nextFrame(kSecond);
@@ -136,12 +141,19 @@ TEST(SimCameraCentroid, EveryReceivedFrameMatchesItsRenderedTruthTo002Px) {
     EXPECT_LE(std::abs(dv), 0.02) << "frame " << frame.device_frame_id << " v " << c.v << " truth "
                                   << rendered->truth->v_px;
     worst = std::max({worst, std::abs(du), std::abs(dv)});
+    const spot::SpotResult found = finder.find(frame.view());
+    ASSERT_TRUE(found.valid()) << found.flagsText();
+    const double fu = found.u_px - rendered->truth->u_px, fv = found.v_px - rendered->truth->v_px;
+    EXPECT_LE(std::abs(fu), 0.02) << "spot finder, frame " << frame.device_frame_id;
+    EXPECT_LE(std::abs(fv), 0.02) << "spot finder, frame " << frame.device_frame_id;
+    worst_finder = std::max({worst_finder, std::abs(fu), std::abs(fv)});
     ++checked;
   }
   EXPECT_EQ(checked, 30);
   RecordProperty("worst_error_px", std::to_string(worst));
   RecordProperty("predicted_sigma_px", std::to_string(sigma));
-  std::printf("worst centroid error %.4f px over %d frames; predicted sigma %.4f px\n", worst, checked, sigma);
+  std::printf("worst centroid error %.4f px (centre of mass), %.4f px (SpotFinder) over %d frames; predicted "
+              "sigma %.4f px\n", worst, worst_finder, checked, sigma);
 }
 
 }  // namespace

@@ -7,20 +7,19 @@
 #pragma once
 
 #include "tsattitude/base/clock.h"
+#include "tsattitude/spot/image.h"
 
 #include <cstddef>
 #include <cstdint>
-#include <string_view>
 
 namespace tsattitude::camera {
 
-// Monochrome formats as the spot finder sees them. Anything wider than 8 bits is one little-endian 16-bit word
-// a pixel with the value in the low bits (V4L2 Y10/Y12/Y16, GenICam Mono10/Mono12/Mono16 unpacked).
-enum class PixelFormat { kMono8, kMono10, kMono12, kMono16 };
-
-int bitsPerPixelValue(PixelFormat format);   // 8, 10, 12, 16: the significant bits
-int bytesPerPixel(PixelFormat format);       // 1 or 2 in memory
-std::string_view pixelFormatName(PixelFormat format);  // "Mono8", "Mono10", …
+// Monochrome formats as the spot finder sees them (the spot module's): anything wider than 8 bits is one
+// little-endian 16-bit word a pixel with the value in the low bits (V4L2 Y10/Y12/Y16, GenICam Mono10/12/16).
+using spot::PixelFormat;
+using spot::bitsPerPixel;     // 8, 10, 12, 16: the significant bits
+using spot::bytesPerPixel;    // 1 or 2 in memory
+using spot::pixelFormatName;  // "Mono8", "Mono10", …
 
 struct Frame {
   const std::uint8_t* data = nullptr;  // first byte of row 0
@@ -33,6 +32,9 @@ struct Frame {
   std::uint64_t device_frame_id = 0;   // the camera's own frame/block id (GigE Vision: 16 bits, wraps)
   std::int64_t device_timestamp_ns = 0;  // the camera's timestamp in ns of its clock, 0 when it gives none
   MonoNs host_timestamp_ns = 0;        // CLOCK_MONOTONIC when the frame was complete on the host
+
+  // The pixels as the spot finder takes them (valid as long as the lease).
+  spot::ImageView view() const { return spot::ImageView{data, width, height, stride_bytes, format}; }
 
   const std::uint8_t* row(int v) const { return data + static_cast<std::size_t>(v) * stride_bytes; }
   // Pixel value at column u, row v (no bounds check).
