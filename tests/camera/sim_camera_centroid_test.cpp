@@ -3,7 +3,7 @@
 // the frame with that block id to ≤ 0.02 px.
 //
 // Why 0.02 px is a defensible bound: Mono16 at 1 e⁻/count, spot σ = 1.5 px holding N = 5·10⁵ e⁻ (peak ≈ 34 000 e⁻,
-// below the 60 000 e⁻ full well), background 50 e⁻ and read noise 5 e⁻ a pixel. The Cramér–Rao bound for the
+// below the 65 535-count full scale), background 50 e⁻ and read noise 5 e⁻ a pixel. The Cramér–Rao bound for the
 // centre of a pixel-integrated Gaussian under Poisson + read noise is ≈ √((σ² + 1/12)/N) ≈ 0.0022 px a axis. The
 // estimator used here, the background-subtracted centre of mass over a 13×13 window, has the standard deviation
 // √(Σ x²·var_i)/N, computed below from the same noise model (≈ 0.0023 px, within 10 % of the bound); 0.02 px is
@@ -93,7 +93,6 @@ TEST(SimCameraCentroid, EveryReceivedFrameMatchesItsRenderedTruthTo002Px) {
   config.electrons_per_dn = 1.0;
   config.background_e = 50.0;
   config.read_noise_e = 5.0;
-  config.full_well_e = 60000.0;
   config.frame_rate_hz = 40.0;
   config.seed = 11;
   const MonoNs t0 = monotonicNowNs();

@@ -6,10 +6,11 @@
 // What it renders, per frame: a background of background_e electrons per pixel, plus, when the truth function
 // gives a spot, a circular Gaussian PSF of standard deviation sigma_px holding signal_e electrons, integrated over
 // each pixel's area; both scale with ExposureTime / reference_exposure_us. Each pixel then gets Poisson shot noise
-// and Gaussian read noise, is saturated at full_well_e, converted at electrons_per_dn · 10^(−GainRaw/20)
-// electrons per count (GainRaw in dB), rounded and clipped to the pixel format's range. Outside a window of
-// ±window_sigmas·σ around the spot the background comes from a small bank of pre-rendered noisy backgrounds, so
-// rendering keeps up with ≥ 100 fps at 1280×1024; inside it every frame gets fresh noise.
+// and Gaussian read noise, is converted at electrons_per_dn · 10^(−GainRaw/20) electrons per count (GainRaw in
+// dB), rounded and clipped to the pixel format's full scale (which is where it saturates). Inside a window of
+// ±window_sigmas·σ around the spot every frame is rendered afresh by the shared renderer (sim/spot_render.h,
+// the spot tests' model); outside it the background comes from a small bank of pre-rendered noisy backgrounds
+// (normal approximation of Poisson above 30 e⁻), so rendering keeps up with ≥ 100 fps at 1280×1024.
 // Pixel coordinates follow docs/math.md: the centre of the top-left pixel is (0, 0).
 //
 // Truth: SpotTruth comes from a caller function of the frame's render time (CLOCK_MONOTONIC ns), called on the
@@ -50,8 +51,7 @@ struct SimCameraConfig {
   double reference_exposure_us = 10000.0;       // exposure at which signal_e and background_e hold
   double background_e = 50.0;                   // per pixel at the reference exposure
   double read_noise_e = 5.0;                    // per pixel, Gaussian
-  double full_well_e = 60000.0;                 // electrons at which a pixel saturates
-  double electrons_per_dn = 1.0;                // at GainRaw 0; Mono8 wants ~ full_well_e / 255
+  double electrons_per_dn = 1.0;                // at GainRaw 0; Mono8 wants about the full well / 255
   double window_sigmas = 6.0;                   // half-width of the freshly noised window, in σ
   int background_bank = 4;                      // pre-rendered noisy backgrounds cycled outside the window
   std::uint64_t seed = 1;

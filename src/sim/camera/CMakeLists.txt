@@ -3,4 +3,4 @@ pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 tsattitude_add_library(sim_camera
   SOURCES sim_camera.cpp
   DEPS tsattitude::base
-  PRIVATE_DEPS PkgConfig::ARAVIS)
+  PRIVATE_DEPS PkgConfig::ARAVIS tsattitude::sim_render)

@@ -1,6 +1,8 @@
 // SimCamera: a spot renderer behind Aravis's GigE Vision fake camera. See sim_camera.h for the model.
 #include "tsattitude/sim/sim_camera.h"
 
+#include "tsattitude/sim/spot_render.h"
+
 #include <arv.h>
 
 #include <algorithm>
@@ -13,16 +15,6 @@
 #include <vector>
 
 namespace tsattitude::sim {
-namespace {
-
-// The fraction of a unit-integral 1-D Gaussian (centre c, σ) that falls on pixel p, i.e. on [p − ½, p + ½].
-double gaussianPixelFraction(int p, double c, double sigma) {
-  const double k = 1.0 / (std::sqrt(2.0) * sigma);
-  return 0.5 * (std::erf((p + 0.5 - c) * k) - std::erf((p - 0.5 - c) * k));
-}
-
-}  // namespace
-
 struct SimCamera::Impl {
   SimCameraConfig config;
   TruthFunction truth;
@@ -38,6 +30,7 @@ struct SimCamera::Impl {
   double bank_dn_per_e = -1.0;
   bool bank_mono16 = false;
   std::size_t bank_next = 0;
+  std::vector<sim::RenderedSpot> spots;
 
   mutable std::mutex history_mutex;
   std::array<RenderedFrame, SimCamera::kHistory> history{};
@@ -83,13 +76,13 @@ struct SimCamera::Impl {
   double sampleBackgroundPixel(double mean_e) {
     if (mean_e < 30.0) return samplePixel(mean_e);
     const double sd = std::sqrt(mean_e + config.read_noise_e * config.read_noise_e);
-    return std::clamp(std::normal_distribution<double>(mean_e, sd)(rng), 0.0, config.full_well_e);
+    return std::normal_distribution<double>(mean_e, sd)(rng);
   }
 
   double samplePixel(double mean_e) {
     double e = mean_e > 0.0 ? static_cast<double>(std::poisson_distribution<long>(mean_e)(rng)) : 0.0;
     if (config.read_noise_e > 0.0) e += std::normal_distribution<double>(0.0, config.read_noise_e)(rng);
-    return std::min(e, config.full_well_e);
+    return e;
   }
 
   static void fill(ArvBuffer* buffer, void* self, guint32 exposure_time_us, guint32 gain_raw,
@@ -121,20 +114,33 @@ struct SimCamera::Impl {
 
     std::optional<SpotTruth> spot = truth ? truth(now) : std::nullopt;
     if (spot) {
+      // The window around the spot gets fresh noise from the shared renderer (sim/spot_render.h), in DN.
       const double half = config.window_sigmas * spot->sigma_px;
       const int u0 = std::max(0, static_cast<int>(std::floor(spot->u_px - half)));
       const int u1 = std::min(width - 1, static_cast<int>(std::ceil(spot->u_px + half)));
       const int v0 = std::max(0, static_cast<int>(std::floor(spot->v_px - half)));
       const int v1 = std::min(height - 1, static_cast<int>(std::ceil(spot->v_px + half)));
-      const double signal = spot->signal_e * scale;
-      const double background_e = config.background_e * scale;
-      for (int v = v0; v <= v1; ++v) {
-        const double fv = gaussianPixelFraction(v, spot->v_px, spot->sigma_px);
-        for (int u = u0; u <= u1; ++u) {
-          const double fu = gaussianPixelFraction(u, spot->u_px, spot->sigma_px);
-          const std::size_t index = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) +
-                                    static_cast<std::size_t>(u);
-          if (store(data, index, samplePixel(background_e + signal * fu * fv), dn_per_e, mono16)) ++saturated;
+      if (u0 <= u1 && v0 <= v1) {
+        const spot::PixelFormat format = mono16 ? spot::PixelFormat::kMono16 : spot::PixelFormat::kMono8;
+        const std::size_t bytes = mono16 ? 2 : 1;
+        const std::size_t stride = static_cast<std::size_t>(width) * bytes;
+        const spot::MutableImageView window{data + static_cast<std::size_t>(v0) * stride + static_cast<std::size_t>(u0) * bytes,
+                                            u1 - u0 + 1, v1 - v0 + 1, stride, format};
+        sim::RenderNoise noise;
+        noise.background_dn = config.background_e * scale * dn_per_e;
+        noise.read_noise_dn = config.read_noise_e * dn_per_e;
+        noise.gain_dn_per_e = dn_per_e;
+        noise.seed = config.seed * 0x9e3779b97f4a7c15ULL + frames.load();
+        spots.resize(1);
+        spots[0] = sim::RenderedSpot{spot->u_px - u0, spot->v_px - v0, spot->sigma_px, spot->sigma_px,
+                                     spot->signal_e * scale * dn_per_e};
+        sim::renderSpots(window, noise, spots);
+        const std::uint32_t full_scale = spot::saturationLevel(format);
+        for (int v = 0; v < window.height; ++v) {
+          for (int u = 0; u < window.width; ++u) {
+            const std::uint32_t value = mono16 ? window.row16(v)[u] : window.row8(v)[u];
+            if (value >= full_scale) ++saturated;
+          }
         }
       }
     }
