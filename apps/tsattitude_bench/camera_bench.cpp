@@ -3,7 +3,9 @@
 // Each iteration receives one frame (and releases it); counters give frames/s and the stream's health over the
 // run. The camera is asked for `rate` fps; rate 1000 is the fake camera's ceiling (AcquisitionFramePeriod ≥ 1 ms),
 // so that run measures how fast the path goes when nothing paces it. `packet` is GevSCPSPacketSize in bytes
-// (0: Aravis's automatic choice, which settles on 1400 B against the fake camera).
+// (0: Aravis's automatic choice, which settles on 1400 B against the fake camera); `sockbuf` the stream socket's
+// receive buffer in bytes (0: the backend's default, max(4 MiB, 3 frames); −1: Aravis's automatic one frame; the
+// kernel caps it at net.core.rmem_max).
 #include "tsattitude/camera/frame_source.h"
 #include "tsattitude/sim/sim_camera.h"
 
@@ -38,6 +40,7 @@ void aravisLoopback(benchmark::State& state) {
   config.buffer_count = 16;
   config.frame_rate_hz = rate_hz;
   if (state.range(1) > 0) config.packet_size_bytes = static_cast<int>(state.range(1));
+  if (state.range(2) != 0) config.socket_buffer_bytes = static_cast<int>(state.range(2));
   auto source = camera::openFrameSource(config);
   if (!source.ok() || !(*source)->start().ok()) {
     state.SkipWithError(source.ok() ? "start failed" : source.message().c_str());
@@ -72,13 +75,13 @@ void aravisLoopback(benchmark::State& state) {
 }
 BENCHMARK(aravisLoopback)
     ->Name("camera_aravis_loopback_1280x1024_mono8")
-    ->ArgNames({"rate", "packet"})
-    ->Args({100, 0})
-    ->Args({100, 9000})
-    ->Args({100, 16000})
-    ->Args({120, 16000})
-    ->Args({200, 16000})
-    ->Args({1000, 16000})
+    ->ArgNames({"rate", "packet", "sockbuf"})
+    ->Args({100, 0, 0})
+    ->Args({100, 9000, 0})
+    ->Args({120, 16000, -1})
+    ->Args({120, 16000, 0})
+    ->Args({200, 16000, 0})
+    ->Args({1000, 16000, 0})
     ->Iterations(600)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);

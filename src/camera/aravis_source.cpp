@@ -17,6 +17,7 @@
 
 #include <arv.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <mutex>
@@ -359,9 +360,13 @@ class AravisSource final : public FrameSource {
     ArvStream* stream = arv_camera_create_stream(camera_, nullptr, nullptr, &error);
     if (stream == nullptr) return fail("stream", error);
     if (ARV_IS_GV_STREAM(stream)) {
-      if (config_.socket_buffer_bytes) {
-        g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED, "socket-buffer-size",
-                     *config_.socket_buffer_bytes, nullptr);
+      // Aravis's automatic buffer holds one frame; a receive thread that is not scheduled for longer than a
+      // frame time then loses packets (docs/performance.md: drops on a loaded 2-core machine vanish with 4 MiB).
+      const int bytes = config_.socket_buffer_bytes
+                            ? *config_.socket_buffer_bytes
+                            : static_cast<int>(std::max<std::size_t>(std::size_t{4} << 20, 3 * payload_));
+      if (bytes > 0) {
+        g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED, "socket-buffer-size", bytes, nullptr);
       } else {
         g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_AUTO, nullptr);
       }

@@ -39,7 +39,9 @@ struct SourceConfig {
 
   // GigE Vision only.
   std::optional<int> packet_size_bytes;     // none: negotiate the largest that passes (GevSCPSPacketSize auto)
-  std::optional<int> socket_buffer_bytes;   // none: Aravis's default receive buffer
+  // Stream socket receive buffer. none: max(4 MiB, 3 frames); ≤ 0: Aravis's automatic one frame. The kernel
+  // caps it at net.core.rmem_max.
+  std::optional<int> socket_buffer_bytes;
   bool packet_socket = false;               // Aravis's packet-socket fast path (needs CAP_NET_RAW); off by default
 
   // While streaming, no frame for this long means the camera is lost; the next nextFrame tries to reconnect.
