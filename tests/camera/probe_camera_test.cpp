@@ -12,7 +12,7 @@
 
 #include <chrono>
 #include <cstdio>
-#include <regex>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -79,10 +79,26 @@ ProgramRun runTsattitude(const std::string& arguments) {
   return run;
 }
 
+// Lines of the frame table: "seq device_id host_s …", the first three fields numbers.
 int countFrameLines(const std::string& output) {
-  static const std::regex line(R"(\n\s+\d+\s+\d+\s+\d+\.\d+\s)");
-  return static_cast<int>(std::distance(std::sregex_iterator(output.begin(), output.end(), line),
-                                        std::sregex_iterator()));
+  std::istringstream lines(output);
+  std::string line;
+  int count = 0;
+  while (std::getline(lines, line)) {
+    unsigned long long seq = 0, id = 0;
+    double host_s = 0.0;
+    char rest = 0;
+    if (std::sscanf(line.c_str(), " %llu %llu %lf %c", &seq, &id, &host_s, &rest) == 4) ++count;
+  }
+  return count;
+}
+
+// The number after `label` in `text` ("dropped 3, …"), or -1.
+long long numberAfter(const std::string& text, const std::string& label) {
+  const auto at = text.find(label);
+  if (at == std::string::npos) return -1;
+  long long value = -1;
+  return std::sscanf(text.c_str() + at + label.size(), " %lld", &value) == 1 ? value : -1;
 }
 
 TEST(ProbeCamera, GrabsFramesFromTheStockFakeCamera) {
@@ -111,15 +127,17 @@ TEST(ProbeCamera, ReportsLostPacketsAsStreamHealth) {
   StockFakeCamera fake({"-r", "5"});
   ASSERT_TRUE(fake.running());
   const ProgramRun run = runTsattitude("probe camera --source aravis:127.0.0.1 --frames 10 --packet-size 1400 --timeout-s 10");
-  std::smatch m;
-  static const std::regex health(R"(missing packets (\d+), resent packets (\d+))");
-  ASSERT_TRUE(std::regex_search(run.output, m, health)) << run.output;
   EXPECT_EQ(run.exit_code, 0) << run.output;
-  EXPECT_GT(std::stoull(m[1]) + std::stoull(m[2]), 0u) << run.output;
-  static const std::regex dropped(R"(dropped (\d+), incomplete (\d+))");
-  ASSERT_TRUE(std::regex_search(run.output, m, dropped)) << run.output;
-  EXPECT_GE(std::stoull(m[1]), std::stoull(m[2])) << "an incomplete frame is a dropped frame";
-  EXPECT_LT(std::stoull(m[1]), 200u) << run.output;
+  const long long missing = numberAfter(run.output, "missing packets");
+  const long long resent = numberAfter(run.output, "resent packets");
+  ASSERT_GE(missing, 0) << run.output;
+  ASSERT_GE(resent, 0) << run.output;
+  EXPECT_GT(missing + resent, 0) << run.output;
+  const long long dropped = numberAfter(run.output, "dropped");
+  const long long incomplete = numberAfter(run.output, "incomplete");
+  ASSERT_GE(dropped, 0) << run.output;
+  EXPECT_GE(dropped, incomplete) << "an incomplete frame is a dropped frame";
+  EXPECT_LT(dropped, 200) << run.output;
 }
 
 TEST(ProbeCamera, NoCameraIsAClearError) {
