@@ -84,10 +84,11 @@ class AravisSource final : public FrameSource {
       }
       if (camera_ == nullptr) return makeError("aravis camera '" + config_.device + "': " + first);
     }
-    const char* model = arv_camera_get_model_name(camera_, nullptr);
-    const char* serial = arv_camera_get_device_serial_number(camera_, nullptr);
-    label_ = std::string("aravis ") + (model != nullptr ? model : "?") + " " + (serial != nullptr ? serial : "?") +
-             " (" + config_.device + ")";
+    // Each string Aravis returns lives only until the next feature read: copy it at once.
+    auto copy = [](const char* text) { return std::string(text != nullptr ? text : "?"); };
+    const std::string model = copy(arv_camera_get_model_name(camera_, nullptr));
+    const std::string serial = copy(arv_camera_get_device_serial_number(camera_, nullptr));
+    label_ = "aravis " + model + " " + serial + " (" + config_.device + ")";
     control_lost_.store(false);
     ArvDevice* device = arv_camera_get_device(camera_);
     control_lost_handler_ = g_signal_connect(device, "control-lost", G_CALLBACK(&AravisSource::onControlLost), this);

@@ -1,7 +1,7 @@
 # Camera tests. Everything that talks GigE Vision over loopback shares UDP port 3956 on 127.0.0.1 (Aravis's fake
 # camera binds only to an interface's own address, and lo has just 127.0.0.1), so those tests hold the ctest
 # RESOURCE_LOCK gige_loopback and never run concurrently; tsattitude_add_test has no way to pass it, hence the
-# local copy below.
+# local copy below. (One label only: gtest_discover_tests flattens a list value into property/value pairs.)
 function(camera_add_gige_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -12,7 +12,7 @@ function(camera_add_gige_test name)
     TSATTITUDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
     TSATTITUDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "camera;gige" RESOURCE_LOCK gige_loopback)
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS camera RESOURCE_LOCK gige_loopback)
 endfunction()
 
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
