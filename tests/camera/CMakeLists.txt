@@ -24,3 +24,5 @@ camera_add_gige_test(camera_aravis_test SOURCES aravis_source_test.cpp sim_camer
   DEPS tsattitude::camera tsattitude::sim_camera TIMEOUT 120)
 camera_add_gige_test(camera_probe_test SOURCES probe_camera_test.cpp TIMEOUT 120)
 add_dependencies(camera_probe_test tsattitude)
+camera_add_gige_test(camera_alloc_test SOURCES camera_alloc_test.cpp
+  DEPS tsattitude::camera tsattitude::sim_camera TIMEOUT 120)
