@@ -180,6 +180,24 @@ TEST(AravisSource, ExposureChangeTakesEffect) {
   EXPECT_NEAR(signal_2500us / signal_10ms, 0.25, 0.01);
 }
 
+TEST(AravisSource, TriggerModeOnStopsTheFreeRunningStream) {
+  // With TriggerMode On the camera waits for a trigger (a hardware line; the fake camera only fires on a software
+  // trigger, which nobody sends), so no frame may arrive although it free-runs at 50 fps otherwise.
+  auto sim = startSim(simConfig(false), nullptr);
+  ASSERT_NE(sim, nullptr);
+  SourceConfig config = aravisConfig();
+  config.trigger_mode = true;
+  config.lost_after_ns = 30 * kSecond;
+  auto opened = openFrameSource(config);
+  ASSERT_TRUE(opened.ok()) << opened.message();
+  FrameSource& source = **opened;
+  ASSERT_TRUE(source.start().ok());
+  auto lease = source.nextFrame(kSecond);
+  ASSERT_TRUE(lease.ok()) << lease.message();
+  EXPECT_FALSE(lease->valid()) << "a frame came although the camera waits for a trigger";
+  EXPECT_EQ(source.state(), SourceState::kStreaming);
+}
+
 TEST(AravisSource, VanishedCameraIsLostAndStreamingResumesWhenItReturns) {
   auto sim = startSim(simConfig(false), nullptr);
   ASSERT_NE(sim, nullptr);
