@@ -141,11 +141,20 @@ TEST(SpotAccuracy, Mono12WithinCramerRao) {
   EXPECT_NEAR(st.sigma_ratio, 1.0, 0.2);
 }
 
+// The comparison methods on the same kind of images (other seeds): the plain windowed centre of gravity (raw values
+// in a ±3σ window, no background subtraction: the background drags it towards the window's centre), the
+// thresholded, background-subtracted one (refine = false: the paper's method) and the refined one. Each step must
+// lower the error by more than the ~2 % statistical uncertainty of the ratios allows by chance.
 TEST(SpotAccuracy, CentreOfGravityComparison) {
-  Stats st8 = run(kMono8, false, 13);
-  Stats st12 = run(kMono12, false, 14);
-  (void)st8;
-  (void)st12;
+  for (const Config* c : {&kMono8, &kMono12}) {
+    Stats cog = run(*c, false, c == &kMono8 ? 13 : 14);
+    Stats fit = run(*c, true, c == &kMono8 ? 13 : 14);
+    EXPECT_EQ(cog.failures, 0);
+    EXPECT_GT(cog.plain_ratio, 2.0 * cog.rms_ratio) << c->name;   // measured ≈ 10 vs ≈ 1.45
+    EXPECT_GT(cog.rms_ratio, 1.15 * fit.rms_ratio) << c->name;    // measured ≈ 1.45 vs ≈ 1.0
+    EXPECT_LE(std::abs(cog.bias_u), 0.005);
+    EXPECT_LE(std::abs(cog.bias_v), 0.005);
+  }
 }
 
 }  // namespace
