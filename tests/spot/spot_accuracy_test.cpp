@@ -35,6 +35,8 @@ struct Stats {
   double sigma_ratio = 0;      // sqrt(mean((e/σ_reported)²)): is the reported 1σ honest?
   double plain_ratio = 0;      // plain windowed CoG without background subtraction
   int failures = 0;            // images without a valid result
+  double cog_ratio = 0;        // thresholded, background-subtracted CoG (refine = false) on the same images
+  double cog_bias_u = 0, cog_bias_v = 0;
   double rms_crb = 0;          // rms of the bound itself, px
 };
 
@@ -64,17 +66,19 @@ void plainCog(const ImageView& img, int radius, double& u, double& v) {
   v = sv / s;
 }
 
-Stats run(const Config& c, bool refine, std::uint64_t seed) {
+Stats run(const Config& c, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   SpotFinderConfig fc;
-  fc.refine = refine;
   fc.track = false;
   fc.gain_dn_per_e = 0.1 * c.scale;
   SpotFinder finder(fc);
+  fc.refine = false;
+  SpotFinder cog_finder(fc);
   sim::RenderBuffer buffer(kSize, kSize, c.format);
   Stats st;
-  double sum_n2 = 0, sum_s2 = 0, sum_p2 = 0, sum_eu = 0, sum_ev = 0, sum_crb2 = 0;
+  double sum_n2 = 0, sum_s2 = 0, sum_p2 = 0, sum_eu = 0, sum_ev = 0, sum_crb2 = 0, sum_c2 = 0, sum_cu = 0,
+         sum_cv = 0;
   int n = 0;
   for (int k = 0; k < kImages; ++k) {
     sim::RenderedSpot s;
@@ -91,7 +95,8 @@ Stats run(const Config& c, bool refine, std::uint64_t seed) {
     sim::renderSpots(buffer.view(), noise, {s});
     testing::Crb crb = testing::cramerRao(s, noise, kSize, kSize);
     SpotResult r = finder.find(buffer.constView());
-    if (!r.valid()) {
+    SpotResult rc = cog_finder.find(buffer.constView());
+    if (!r.valid() || !rc.valid()) {
       ++st.failures;
       continue;
     }
@@ -101,6 +106,10 @@ Stats run(const Config& c, bool refine, std::uint64_t seed) {
     sum_ev += ev;
     sum_n2 += eu * eu / (crb.u_px * crb.u_px) + ev * ev / (crb.v_px * crb.v_px);
     sum_s2 += eu * eu / (r.sigma_u_px * r.sigma_u_px) + ev * ev / (r.sigma_v_px * r.sigma_v_px);
+    double cu = rc.u_px - s.u_px, cv = rc.v_px - s.v_px;
+    sum_cu += cu;
+    sum_cv += cv;
+    sum_c2 += cu * cu / (crb.u_px * crb.u_px) + cv * cv / (crb.v_px * crb.v_px);
     double pu = 0, pv = 0;
     plainCog(buffer.constView(), static_cast<int>(std::ceil(3 * s.sigma_u_px)), pu, pv);
     sum_p2 += (pu - s.u_px) * (pu - s.u_px) / (crb.u_px * crb.u_px) +
@@ -110,52 +119,39 @@ Stats run(const Config& c, bool refine, std::uint64_t seed) {
   st.rms_ratio = std::sqrt(sum_n2 / (2 * n));
   st.sigma_ratio = std::sqrt(sum_s2 / (2 * n));
   st.plain_ratio = std::sqrt(sum_p2 / (2 * n));
+  st.cog_ratio = std::sqrt(sum_c2 / (2 * n));
+  st.cog_bias_u = sum_cu / n;
+  st.cog_bias_v = sum_cv / n;
   st.bias_u = sum_eu / n;
   st.bias_v = sum_ev / n;
   st.rms_crb = std::sqrt(sum_crb2 / (2 * n));
-  std::printf("%s refine=%d: rms/CRB %.3f (CRB rms %.4f px), bias (%.4f, %.4f) px, rms/reported σ %.3f, plain CoG rms/CRB %.2f, "
-              "failures %d\n",
-              c.name, refine ? 1 : 0, st.rms_ratio, st.rms_crb, st.bias_u, st.bias_v, st.sigma_ratio, st.plain_ratio,
-              st.failures);
+  std::printf("%s: refined rms/CRB %.3f (CRB rms %.4f px), bias (%.4f, %.4f) px, rms/reported σ %.3f; "
+              "thresholded CoG rms/CRB %.3f, bias (%.4f, %.4f) px; plain CoG rms/CRB %.2f; failures %d\n",
+              c.name, st.rms_ratio, st.rms_crb, st.bias_u, st.bias_v, st.sigma_ratio, st.cog_ratio, st.cog_bias_u,
+              st.cog_bias_v, st.plain_ratio, st.failures);
   return st;
 }
 
 const Config kMono8{"Mono8", PixelFormat::kMono8, 1.0};
 const Config kMono12{"Mono12", PixelFormat::kMono12, 16.0};
 
-TEST(SpotAccuracy, Mono8WithinCramerRao) {
-  Stats st = run(kMono8, true, 11);
-  EXPECT_EQ(st.failures, 0);
-  EXPECT_LE(st.rms_ratio, 1.3);
-  EXPECT_LE(std::abs(st.bias_u), 0.005);
-  EXPECT_LE(std::abs(st.bias_v), 0.005);
-  EXPECT_NEAR(st.sigma_ratio, 1.0, 0.2);
+// Each image also goes through the comparison methods: the plain windowed centre of gravity (raw values in a ±3σ
+// window, no background subtraction: the background drags it towards the window's centre) and the thresholded,
+// background-subtracted one (refine = false: the paper's method). Each step must lower the error by more than the
+// ~2 % statistical uncertainty of the ratios allows by chance.
+void check(const Stats& st, const char* name) {
+  EXPECT_EQ(st.failures, 0) << name;
+  EXPECT_LE(st.rms_ratio, 1.3) << name;
+  EXPECT_LE(std::abs(st.bias_u), 0.005) << name;
+  EXPECT_LE(std::abs(st.bias_v), 0.005) << name;
+  EXPECT_NEAR(st.sigma_ratio, 1.0, 0.2) << name;  // the reported 1σ is honest
+  EXPECT_GT(st.plain_ratio, 2.0 * st.cog_ratio) << name;  // measured ≈ 10 vs ≈ 1.45
+  EXPECT_GT(st.cog_ratio, 1.15 * st.rms_ratio) << name;   // measured ≈ 1.45 vs ≈ 1.0
 }
 
-TEST(SpotAccuracy, Mono12WithinCramerRao) {
-  Stats st = run(kMono12, true, 12);
-  EXPECT_EQ(st.failures, 0);
-  EXPECT_LE(st.rms_ratio, 1.3);
-  EXPECT_LE(std::abs(st.bias_u), 0.005);
-  EXPECT_LE(std::abs(st.bias_v), 0.005);
-  EXPECT_NEAR(st.sigma_ratio, 1.0, 0.2);
-}
+TEST(SpotAccuracy, Mono8WithinCramerRao) { check(run(kMono8, 11), "Mono8"); }
 
-// The comparison methods on the same kind of images (other seeds): the plain windowed centre of gravity (raw values
-// in a ±3σ window, no background subtraction: the background drags it towards the window's centre), the
-// thresholded, background-subtracted one (refine = false: the paper's method) and the refined one. Each step must
-// lower the error by more than the ~2 % statistical uncertainty of the ratios allows by chance.
-TEST(SpotAccuracy, CentreOfGravityComparison) {
-  for (const Config* c : {&kMono8, &kMono12}) {
-    Stats cog = run(*c, false, c == &kMono8 ? 13 : 14);
-    Stats fit = run(*c, true, c == &kMono8 ? 13 : 14);
-    EXPECT_EQ(cog.failures, 0);
-    EXPECT_GT(cog.plain_ratio, 2.0 * cog.rms_ratio) << c->name;   // measured ≈ 10 vs ≈ 1.45
-    EXPECT_GT(cog.rms_ratio, 1.15 * fit.rms_ratio) << c->name;    // measured ≈ 1.45 vs ≈ 1.0
-    EXPECT_LE(std::abs(cog.bias_u), 0.005);
-    EXPECT_LE(std::abs(cog.bias_v), 0.005);
-  }
-}
+TEST(SpotAccuracy, Mono12WithinCramerRao) { check(run(kMono12, 12), "Mono12"); }
 
 }  // namespace
 }  // namespace tsattitude::spot
