@@ -835,11 +835,13 @@ SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, c
 // weighted by 1/(noise² + K·(m − B)). Parameters p = (u, v, σ, A, B). The window reaches 2.5σ + 1 px from the
 // centre of gravity (beyond, a pixel holds < 0.5 % of the position information). The normal equations are summed
 // in single precision, four pixels at a time (their rounding moves the solution by ~1e-6 px); the solve and the
-// parameters are double. Starting from the centre of gravity (≈ 0.03 px off), two passes converge: a step below
-// 0.01 px leaves an error ~1e-4 px, 1 % of the bound.
+// parameters are double. Starting from the centre of gravity (≈ 0.03 px off), one pass usually suffices: a
+// Gauss–Newton step below kStepPx leaves an error of order step²/σ ≲ 1e-3 px, which adds < 0.2 % in quadrature to
+// the ≥ 0.01 px bound of a spot worth refining; larger steps are iterated.
 template <typename T>
 bool SpotFinder::refine(const ImageView& image, SpotResult& r, double noise) {
   typedef float v4f __attribute__((vector_size(16)));
+  constexpr double kStepPx = 0.05;
   constexpr int kLanes = 4;
   double sigma0 = std::max(r.spot_sigma_px, 0.5);
   int rf = std::clamp(static_cast<int>(std::ceil(2.5 * sigma0 + 1.0)), 3, config_.max_radius_px);
@@ -852,13 +854,30 @@ bool SpotFinder::refine(const ImageView& image, SpotResult& r, double noise) {
   const int npad = chunks * kLanes;
   // Pixels as floats, rows padded to whole chunks (padding is masked out by a zero weight).
   float* pix = fit_pixels_.data();
+  double window_sum = 0;
   for (int j = 0; j < nv; ++j) {
     const T* row = rowOf<T>(image, v0 + j) + u0;
     float* out = pix + static_cast<std::size_t>(j) * npad;
-    for (int i = 0; i < nu; ++i) out[i] = static_cast<float>(row[i]);
+    std::uint32_t row_sum = 0;
+    for (int i = 0; i < nu; ++i) {
+      out[i] = static_cast<float>(row[i]);
+      row_sum += row[i];
+    }
+    window_sum += row_sum;
     for (int i = nu; i < npad; ++i) out[i] = 0.0f;
   }
+  // The start: the centre of gravity, its σ (the thresholded moments run small), the background of the ring and
+  // the volume from the whole window (the thresholded sum misses the tails), so that the first pass's information
+  // matrix, which gives the 1σ when one pass converges, is evaluated near the solution.
   double p[5] = {r.u_px, r.v_px, sigma0 * 1.1, r.sum, r.background_dn};
+  {
+    auto fraction = [&](double c, int first, int n) {
+      return normalCdf((first + n - 0.5 - c) / p[2]) - normalCdf((first - 0.5 - c) / p[2]);
+    };
+    double inside = fraction(p[0], u0, nu) * fraction(p[1], v0, nv);
+    double volume = (window_sum - p[4] * nu * nv) / inside;
+    if (volume > r.sum) p[3] = volume;
+  }
   const float noise2 = static_cast<float>(noise * noise);
   const double gain = config_.gain_dn_per_e;
   const float gainf = static_cast<float>(gain);
@@ -959,7 +978,7 @@ bool SpotFinder::refine(const ImageView& image, SpotResult& r, double noise) {
     p[3] += g[3];
     p[4] += g[4];
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !(p[3] > 0)) return false;
-    converged = std::abs(g[0]) < 0.01 && std::abs(g[1]) < 0.01;
+    converged = std::abs(g[0]) < kStepPx && std::abs(g[1]) < kStepPx;
   }
   if (!converged) return false;
   if (std::abs(p[0] - r.u_px) > 1.0 || std::abs(p[1] - r.v_px) > 1.0) return false;
