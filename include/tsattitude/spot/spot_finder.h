@@ -83,7 +83,8 @@ struct SpotFinderConfig {
   double centroid_sigma = 3.0;          // centroid threshold: background + this × noise
   double min_noise_dn = 0.5;            // noise floor (a constant or heavily quantised image has ~0)
   int min_area_px = 3;                  // smaller blobs above the detection threshold are hot pixels or noise
-  int max_radius_px = 16;               // half-size of the analysis window (≤ 31); larger spots are flagged ambiguous
+  int max_radius_px = 12;               // half-size of the analysis window (≤ 31): spots to σ ≈ 3.5 px; larger
+                                        // ones reach its side and are flagged ambiguous
   std::uint32_t saturation_dn = 0;      // pixels at or above are saturated; 0: the format's full scale
   double gain_dn_per_e = 0.0;           // camera gain K for the shot noise of the spot (σ² = noise² + K·signal);
                                         // 0: unknown, the fit's residuals scale the uncertainty instead
