@@ -1,0 +1,81 @@
+// GeoComTotalStation: a Leica robotic total station over GeoCOM ASCII RPC (docs/devices.md B §1). Owns its
+// transport (a SerialPort at 19200 8N1 by default, or any ByteTransport). One request, one reply: each request
+// carries a transaction id (1…32767, wrapping) and, if enabled, a CRC-16/ARC; replies with another id (late answers
+// to an earlier, timed-out request) are dropped. A request that gets no reply within timeout_ms is sent again, at
+// most `retries` times, then fails with GRC_COM_TIMEDOUT. The device's own codes (RC_COM and RC) come back named
+// (describeGeoComCode). A hang-up closes the transport; the next call reopens it with backoff, sends the leading
+// LF that clears the instrument's receive buffer, and carries on.
+// Threading: one thread at a time. Units: radians, metres, milliseconds.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "tsattitude/devices/geocom_codec.h"
+#include "tsattitude/devices/interfaces.h"
+#include "tsattitude/serial/splitters.h"
+#include "tsattitude/serial/transport.h"
+
+namespace tsattitude::devices {
+
+struct GeoComOptions {
+  bool crc = false;          // newer firmware only (B §1.2)
+  bool transaction_ids = true;
+  // 3 s: an angle or distance reply at 19200 baud arrives in < 0.2 s; AUT_FineAdjust has its own 5 s + margin.
+  int timeout_ms = 3000;
+  int fine_adjust_timeout_ms = 8000;  // the instrument's fixed 5 s search plus 3 s margin
+  int retries = 1;
+  int wait_time_ms = 150;    // TMC_GetSimpleMea WaitTime (as the drone tracker uses)
+  int incline_mode = 1;      // TMC_AUTO_INC, Leica's recommendation
+  double fine_adjust_range_rad = 0.08;  // ≈ 5 gon, the manual's example
+  int tracking_edm_mode = 9;            // EDM_CONT_FAST
+  // 2 s: the daemon polls at 10 Hz; two seconds without a good reply is a stalled instrument.
+  MonoNs stale_after_ns = 2'000'000'000;
+};
+
+struct GeoComError {
+  int rc_com = 0;
+  int rc = 0;
+};
+
+class GeoComTotalStation final : public TotalStation {
+ public:
+  GeoComTotalStation(std::unique_ptr<serial::ByteTransport> transport, GeoComOptions options,
+                     const Clock& clock = MonotonicClock::instance());
+
+  Result<StationIdentity> identify() override;
+  Result<StationSample> measureAngles() override;
+  Result<StationSample> measure() override;
+  Status startTracking() override;
+  Status stopTracking() override;
+  Result<LockStatus> lockStatus() override;
+
+  Status nullProc();
+  Status setUserLockState(bool on);
+  Status setUserAtrState(bool on);
+  Status fineAdjust(double range_hz_rad, double range_v_rad);
+  Status lockIn();
+  Status setEdmMode(int mode);
+  Result<int> edmMode();
+  Status doMeasure(int command, int incline_mode);
+
+  // One RPC; a reply with RC_COM != 0 or (unless accept_rc) RC != 0 is an error naming the code.
+  Result<GeoComReply> call(int rpc, const std::string& params, int timeout_ms = -1, bool accept_any_rc = false);
+  // The codes of the last failed call, for callers that branch on them.
+  const GeoComError& lastError() const { return last_error_; }
+  serial::ByteTransport& transport() { return *transport_; }
+
+ private:
+  Result<GeoComReply> exchange(int rpc, const std::string& request, int trid, int timeout_ms);
+  Result<StationSample> angleSample(int rpc, const GeoComReply& reply, bool with_distance);
+  bool connect();
+
+  std::unique_ptr<serial::ByteTransport> transport_;
+  GeoComOptions options_;
+  serial::LineSplitter splitter_{1024};
+  int next_trid_ = 1;
+  GeoComError last_error_;
+};
+
+}  // namespace tsattitude::devices

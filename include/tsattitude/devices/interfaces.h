@@ -1,0 +1,82 @@
+// The three instrument interfaces the daemon and the bench use. Angles in radians (table angles in degrees, as
+// the table controller speaks them, with radian helpers), distances in metres, temperatures in °C. Every sample
+// carries SampleMeta. Calls block for at most the driver's configured timeout (times its bounded retries) and
+// fail with a message naming the device and, where the device gave one, its own error code and name.
+// Lifetime: a driver owns its transport. Threading: one thread at a time.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "tsattitude/base/result.h"
+#include "tsattitude/devices/device.h"
+
+namespace tsattitude::devices {
+
+struct StationIdentity {
+  std::string instrument_name;  // CSV_GetInstrumentName, e.g. "TS15 R400"
+  std::int64_t serial_number = 0;
+  std::string geocom_version;   // COM_GetSWVersion "1.20.0"
+  std::string firmware_version; // CSV_GetSWVersion "2.20.0"
+};
+
+struct StationSample {
+  SampleMeta meta;
+  double hz_rad = 0;    // horizontal direction, clockwise from the instrument's zero
+  double v_rad = 0;     // zenith angle
+  double slope_distance_m = 0;
+  bool distance_valid = false;
+  int return_code = 0;  // the RPC's own code (0, or an informational 1283/1284/1285/1288/1289)
+};
+
+enum class LockStatus { kLockedOut = 0, kLockedIn = 1, kPrediction = 2 };
+const char* toString(LockStatus status);
+
+class TotalStation : public DeviceBase {
+ public:
+  using DeviceBase::DeviceBase;
+  virtual Result<StationIdentity> identify() = 0;
+  // Angles only (no distance measurement started).
+  virtual Result<StationSample> measureAngles() = 0;
+  // Angles and the distance already measured (tracking or after a DoMeasure).
+  virtual Result<StationSample> measure() = 0;
+  // LOCK on, FineAdjust, LockIn, continuous distance measurement.
+  virtual Status startTracking() = 0;
+  virtual Status stopTracking() = 0;
+  virtual Result<LockStatus> lockStatus() = 0;
+};
+
+struct InclinationSample {
+  SampleMeta meta;
+  double x_rad = 0;  // η: inclination of the sensor's X axis against the horizontal
+  double y_rad = 0;  // μ: inclination of its Y axis
+  double temperature_c = 0;
+  bool has_temperature = false;
+};
+
+class Inclinometer : public DeviceBase {
+ public:
+  using DeviceBase::DeviceBase;
+  virtual Result<std::string> identify() = 0;
+  virtual Result<InclinationSample> read() = 0;
+};
+
+struct TableState {
+  SampleMeta meta;
+  std::array<double, 3> position_deg{};  // axes 1, 2, 3 (α, β, γ of docs/math.md eq 10 on the bench)
+  std::array<double, 3> rate_deg_s{};
+  std::array<bool, 3> profile_complete{};
+};
+
+class RotaryTable : public DeviceBase {
+ public:
+  using DeviceBase::DeviceBase;
+  virtual Result<std::string> identify() = 0;
+  // Interlock reset and close, position mode on every axis.
+  virtual Status enable() = 0;
+  virtual Status moveTo(int axis, double position_deg) = 0;
+  virtual Result<TableState> readState() = 0;
+};
+
+}  // namespace tsattitude::devices

@@ -1,0 +1,3 @@
+tsattitude_add_library(devices
+  SOURCES device.cpp geocom_codec.cpp geocom.cpp
+  DEPS tsattitude::serial tsattitude::base)

@@ -1,0 +1,3 @@
+tsattitude_add_library(serial
+  SOURCES transport.cpp serial_port.cpp tcp_client.cpp splitters.cpp pty.cpp
+  DEPS tsattitude::base)

@@ -1,0 +1,173 @@
+#include "tsattitude/sim/devices/geocom_sim.h"
+
+#include <random>
+
+#include "tsattitude/base/parse.h"
+#include "tsattitude/devices/geocom_codec.h"
+
+namespace tsattitude::sim {
+
+using devices::encodeGeoComDouble;
+using devices::formatGeoComReply;
+
+GeoComSimulator::GeoComSimulator(GeoComSimConfig config, const InstrumentWorld& world, TableMotion& table)
+    : SimulatorBase("geocom-sim", config.seed), config_(std::move(config)), world_(world), table_(table),
+      boot_ns_(monotonicNowNs()) {}
+
+void GeoComSimulator::injectReturnCode(int rpc, int rc, int count, bool as_com) {
+  std::lock_guard<std::mutex> lock(inject_mutex_);
+  injections_[rpc] = Injection{rc, count, as_com};
+}
+
+void GeoComSimulator::loseLock() {
+  lock_status_ = 0;
+}
+
+void GeoComSimulator::onBytes(const std::uint8_t* data, std::size_t n, MonoNs now) {
+  splitter_.feed(data, n, [&](const serial::LineSplitter::Event& ev) {
+    if (ev.kind == serial::LineSplitter::Event::kLine) handleLine(ev.line, now);
+  });
+}
+
+void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
+  // GeoComPy's abort: "c" → "?" [GCPY behaviour].
+  if (trim(line) == "c") {
+    countRequest();
+    reply("?\r\n");
+    return;
+  }
+  devices::GeoComParse parsed = devices::parseGeoComLine(line);
+  if (parsed.status == devices::GeoComParseStatus::kNotGeoCom && trim(line).empty()) return;
+  countRequest();
+  if (parsed.status == devices::GeoComParseStatus::kBadChecksum) {
+    reply(formatGeoComReply(3101, parsed.message.trid, 0, {}, true));
+    return;
+  }
+  if (parsed.status != devices::GeoComParseStatus::kOk || parsed.message.is_reply) {
+    reply(formatGeoComReply(3080, 0, 0, {}, false));
+    return;
+  }
+  const devices::GeoComMessage& req = parsed.message;
+  const int rpc = req.code;
+  const int trid = req.trid;
+  const bool crc = req.had_crc;
+  std::vector<std::string> args = req.params.empty() ? std::vector<std::string>{}
+                                                     : devices::splitGeoComFields(req.params);
+  auto send = [&](int rc, std::vector<std::string> values, int delay_ms = 0) {
+    {
+      std::lock_guard<std::mutex> lock(inject_mutex_);
+      auto it = injections_.find(rpc);
+      if (it == injections_.end()) it = injections_.find(-1);
+      if (it != injections_.end() && it->second.count > 0) {
+        Injection inj = it->second;
+        if (--it->second.count == 0) injections_.erase(it);
+        reply(formatGeoComReply(inj.as_com ? inj.rc : 0, trid, inj.as_com ? 0 : inj.rc, {}, crc), delay_ms);
+        return;
+      }
+    }
+    reply(formatGeoComReply(0, trid, rc, values, crc), delay_ms);
+  };
+  auto argCount = [&](size_t n) { return args.size() == n; };
+  auto argLong = [&](size_t i) -> std::optional<std::int64_t> {
+    if (i >= args.size()) return std::nullopt;
+    auto v = devices::decodeGeoComLong(args[i]);
+    return v.ok() ? std::optional<std::int64_t>(*v) : std::nullopt;
+  };
+  constexpr int kIvParam = 2;
+
+  TableAngles table = table_.angles(now);
+  StationTruth truth = world_.station(table, now);
+  std::normal_distribution<double> angle_noise(0.0, config_.angle_noise_rad);
+  std::normal_distribution<double> dist_noise(0.0, config_.distance_noise_m);
+  auto hz = [&] { return encodeGeoComDouble(truth.hz_rad + angle_noise(rng())); };
+  auto v = [&] { return encodeGeoComDouble(truth.v_rad + angle_noise(rng())); };
+
+  switch (rpc) {
+    case 0: send(0, {}); return;
+    case 110: send(0, {"1", "20", "0"}); return;
+    case 5034: send(0, {"2", "20", "0"}); return;
+    case 5004: send(0, {devices::encodeGeoComString(config_.instrument_name)}); return;
+    case 5003: send(0, {std::to_string(config_.serial_number)}); return;
+    case 5008: send(0, {"2026", "'12'", "'14'", "'12'", "'00'", "'00'"}); return;
+    case 108: send(0, {"15"}); return;
+    case 18005:
+    case 18007: {
+      auto on = argLong(0);
+      if (!argCount(1) || !on || (*on != 0 && *on != 1)) return send(kIvParam, {});
+      if (rpc == 18005) {
+        atr_on_ = *on == 1;
+        if (!*on) lock_on_ = false;
+      } else {
+        lock_on_ = *on == 1;
+        if (*on) atr_on_ = true;  // LOCK on switches ATR on too (B §1.8)
+        if (!*on) lock_status_ = 0;
+      }
+      return send(0, {});
+    }
+    case 18006: send(0, {atr_on_ ? "1" : "0"}); return;
+    case 18008: send(0, {lock_on_ ? "1" : "0"}); return;
+    case 2020: {
+      auto m = argLong(0);
+      if (!argCount(1) || !m || *m < 0 || *m > 14) return send(kIvParam, {});
+      edm_mode_ = static_cast<int>(*m);
+      return send(0, {});
+    }
+    case 2021: send(0, {std::to_string(edm_mode_.load())}); return;
+    case 2008: {
+      auto cmd = argLong(0);
+      if (!argCount(2) || !cmd) return send(kIvParam, {});
+      if (*cmd == 0 || *cmd == 3) {
+        distance_valid_ = false;
+      } else {
+        distance_valid_ = truth.prism_visible;
+      }
+      return send(0, {}, config_.measurement_latency_ms);
+    }
+    case 2107: {
+      if (!argCount(1)) return send(kIvParam, {});
+      return send(0, {hz(), v()}, config_.measurement_latency_ms);
+    }
+    case 2003: {
+      if (!argCount(1)) return send(kIvParam, {});
+      long ms = static_cast<long>((now - boot_ns_) / 1'000'000);
+      return send(0, {hz(), v(), encodeGeoComDouble(config_.angle_noise_rad), std::to_string(ms), "0", "0",
+                      encodeGeoComDouble(config_.angle_noise_rad), std::to_string(ms), "0"},
+                  config_.measurement_latency_ms);
+    }
+    case 2108:
+    case 2117: {
+      if (rpc == 2108 && !argCount(2)) return send(kIvParam, {});
+      if (rpc == 2117) distance_valid_ = truth.prism_visible;
+      if (!truth.prism_visible) return send(1292, {"0", "0", "0"}, config_.measurement_latency_ms);
+      bool tracking_lost = lock_on_ && lock_status_ == 0 && fine_adjusted_;
+      if (!distance_valid_ || tracking_lost) {
+        return send(1285, {hz(), v(), "0"}, config_.measurement_latency_ms);
+      }
+      return send(0, {hz(), v(), encodeGeoComDouble(truth.slope_distance_m + dist_noise(rng()), 5)},
+                  config_.measurement_latency_ms);
+    }
+    case 9037: {
+      if (!argCount(3)) return send(kIvParam, {});
+      if (!truth.prism_visible) {
+        fine_adjusted_ = false;
+        return send(8710, {}, config_.fine_adjust_latency_ms);
+      }
+      fine_adjusted_ = true;
+      return send(0, {}, config_.fine_adjust_latency_ms);
+    }
+    case 9013: {
+      if (!argCount(0)) return send(kIvParam, {});
+      if (!lock_on_ || !fine_adjusted_) return send(8714, {});
+      lock_status_ = 1;
+      return send(0, {});
+    }
+    case 6021: send(0, {std::to_string(lock_status_.load())}); return;
+    case 6002:
+    case 6001: send(0, {}); return;
+    default:
+      reply(formatGeoComReply(3081, trid, 0, {}, crc));
+      return;
+  }
+}
+
+}  // namespace tsattitude::sim
