@@ -1,0 +1,50 @@
+// Inclinometer drivers: Jewell-style ASCII (SIM and XDR) and the binary 0x68 BCD frame. Each polls one reading
+// per read() (request, then wait up to timeout_ms for the reply), converts to radians and checks it against the
+// sensor's rated range (±15° by default, the paper's class) and sin²η + sin²μ < 1 (docs/math.md): a reading outside
+// is returned with health kOutOfRange and an error, never clamped. The transport is reopened after a hang-up.
+// Threading: one thread at a time. Units: radians, °C.
+#pragma once
+
+#include <memory>
+
+#include "tsattitude/devices/inclinometer_codecs.h"
+#include "tsattitude/devices/interfaces.h"
+#include "tsattitude/serial/splitters.h"
+#include "tsattitude/serial/transport.h"
+
+namespace tsattitude::devices {
+
+enum class InclinometerProtocol { kJewellAscii, kBcd68 };
+Result<InclinometerProtocol> parseInclinometerProtocol(const std::string& name);  // "jewell-ascii", "bcd68"
+const char* toString(InclinometerProtocol protocol);
+
+struct InclinometerOptions {
+  InclinometerProtocol protocol = InclinometerProtocol::kJewellAscii;
+  double rated_range_rad = 15.0 * 3.14159265358979323846 / 180.0;
+  // 1 s: the sensors answer a poll within ~100 ms (5 Hz auto-report rate of the DMH family); a second is a dead line.
+  int timeout_ms = 1000;
+  int retries = 1;
+  XdrOrder xdr_order = XdrOrder::kYFirst;
+  std::string jewell_target = "99";
+  std::uint8_t bcd68_address = 0x00;
+  MonoNs stale_after_ns = 2'000'000'000;
+};
+
+class SerialInclinometer final : public Inclinometer {
+ public:
+  SerialInclinometer(std::unique_ptr<serial::ByteTransport> transport, InclinometerOptions options,
+                     const Clock& clock = MonotonicClock::instance());
+  Result<std::string> identify() override;
+  Result<InclinationSample> read() override;
+
+ private:
+  Result<InclinometerReading> poll();
+  bool connect();
+  std::unique_ptr<serial::ByteTransport> transport_;
+  InclinometerOptions options_;
+  serial::LineSplitter lines_{256};
+  serial::FrameSplitter frames_{serial::FrameSplitter::Config{kBcd68Sync, 1, 1, 5, 32}};
+  std::string last_serial_;
+};
+
+}  // namespace tsattitude::devices

@@ -1,0 +1,91 @@
+#include "tsattitude/sim/devices/inclinometer_sim.h"
+
+#include <algorithm>
+#include <random>
+
+#include "tsattitude/base/parse.h"
+
+namespace tsattitude::sim {
+
+namespace {
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+}
+
+InclinometerSimulator::InclinometerSimulator(InclinometerSimConfig config, const InstrumentWorld& world,
+                                             TableMotion& table)
+    : SimulatorBase("inclinometer-sim", config.seed), config_(std::move(config)), world_(world), table_(table),
+      xdr_(config_.xdr) {}
+
+void InclinometerSimulator::injectDeviceError(std::string text) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  pending_error_ = std::move(text);
+}
+
+void InclinometerSimulator::setOffsetDeg(double x_deg, double y_deg) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  offset_x_deg_ = x_deg;
+  offset_y_deg_ = y_deg;
+}
+
+void InclinometerSimulator::reading(MonoNs now, double* x_deg, double* y_deg, double* t_c) {
+  InclinationTruth truth = world_.inclination(table_.angles(now), now);
+  std::normal_distribution<double> noise(0.0, config_.noise_deg);
+  double ox, oy;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ox = offset_x_deg_;
+    oy = offset_y_deg_;
+  }
+  *x_deg = std::clamp(truth.x_rad * kRadToDeg + ox + noise(rng()), -config_.range_deg, config_.range_deg);
+  *y_deg = std::clamp(truth.y_rad * kRadToDeg + oy + noise(rng()), -config_.range_deg, config_.range_deg);
+  *t_c = truth.temperature_c;
+}
+
+void InclinometerSimulator::onBytes(const std::uint8_t* data, std::size_t n, MonoNs now) {
+  if (config_.protocol == InclinometerSimProtocol::kBcd68) {
+    frames_.feed(data, n, [&](const std::uint8_t* f, std::size_t size) {
+      unsigned sum = 0;
+      for (size_t i = 1; i + 1 < size; ++i) sum += f[i];
+      if ((sum & 0xFF) != f[size - 1]) return false;
+      countRequest();
+      if (f[3] != devices::kBcd68Read || (f[2] != config_.address && f[2] != 0xFF)) return true;
+      double x, y, t;
+      reading(now, &x, &y, &t);
+      auto bx = devices::encodeBcd3(x), by = devices::encodeBcd3(y), bt = devices::encodeBcd3(t);
+      if (bx && by && bt) {
+        reply(devices::bcd68Frame(config_.address, devices::kBcd68Read | 0x80, *bx + *by + *bt), config_.latency_ms);
+      }
+      return true;
+    });
+    return;
+  }
+  lines_.feed(data, n, [&](const serial::LineSplitter::Event& e) {
+    if (e.kind != serial::LineSplitter::Event::kLine) return;
+    std::string_view line = trim(e.line);
+    if (line.size() < 5 || line[0] != '*') return;
+    countRequest();
+    std::string_view cmd = line.substr(5);  // after *ttss
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!pending_error_.empty()) {
+        reply("ERR " + pending_error_ + "\r\n", config_.latency_ms);
+        pending_error_.clear();
+        return;
+      }
+    }
+    if (cmd == "XY") {
+      double x, y, t;
+      reading(now, &x, &y, &t);
+      reply(xdr_ ? devices::formatJewellXdr(x, y, t, config_.serial, config_.xdr_order)
+                 : devices::formatJewellSim(x, y, t, config_.serial),
+            config_.latency_ms);
+    } else if (cmd == "SO-XDR" || cmd == "SO-SIM") {
+      xdr_ = cmd == "SO-XDR";
+      reply(std::string(cmd) + "\r\n", config_.latency_ms);
+    } else {
+      reply("ERR " + std::string(cmd.substr(0, 16)) + " BAD COMMAND\r\n", config_.latency_ms);
+    }
+  });
+}
+
+}  // namespace tsattitude::sim
