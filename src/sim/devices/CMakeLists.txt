@@ -1,3 +1,3 @@
 tsattitude_add_library(sim_devices
-  SOURCES world.cpp simulator.cpp geocom_sim.cpp inclinometer_sim.cpp
+  SOURCES world.cpp simulator.cpp geocom_sim.cpp inclinometer_sim.cpp table_sim.cpp
   DEPS tsattitude::devices tsattitude::serial tsattitude::base Threads::Threads)

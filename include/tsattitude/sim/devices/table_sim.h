@@ -1,0 +1,56 @@
+// AclTableSimulator: an Acutrol3000-style three-axis table controller speaking the ACL subset of
+// docs/devices.md B §3.1 over loopback TCP (127.0.0.1 only) or a pty, with a pluggable reply framing (AclReplyFraming).
+// It owns the table's motion (TableMotion: rate and acceleration limits, profile complete when the demand is
+// reached), which the other simulators read through InstrumentWorld so all instruments agree.
+// Understood: *IDN? *RST *CLS; :Interlock:Reset|Close n|Open n; :Mode n,{Position|Rate|Off} and :Mode:Position|Rate|Off n;
+// :Mode? n (answered as letters "P" or words "Position", configurable: B notes both in the wild);
+// :Demand:Position n,deg / :Demand:DeltaPosition n,deg / :Demand:Position? n; :Read:Position?|Rate?|Acceleration? n;
+// :Limit:Rate pos,n,v and :Limit:Acceleration pos,n,a; :Status:CSR? AnDYN[,bit] (bit 8 = position profile complete).
+// Short forms by prefix (`:D:P 3,10.5`), not case-sensitive, ';' chains stay in the current subsystem.
+// A demand is refused (no motion; error code 1 with the prefixed framing [inference]) while the axis's interlock is
+// open or it is not in position mode. Faults (any thread): silence, garble, hang-up (SimulatorBase); tripInterlock.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "tsattitude/devices/acl.h"
+#include "tsattitude/serial/splitters.h"
+#include "tsattitude/sim/devices/simulator.h"
+#include "tsattitude/sim/devices/world.h"
+
+namespace tsattitude::sim {
+
+struct AclTableSimConfig {
+  std::string framing = "line";  // "line" or "prefixed"
+  bool mode_as_words = false;
+  std::string identity = "ACUTRONIC,ACUTROL3000 (tsattitude-sim),0,1.0";
+  std::uint32_t seed = 3;
+};
+
+class AclTableSimulator final : public SimulatorBase {
+ public:
+  AclTableSimulator(AclTableSimConfig config, TableMotion& table);
+  // The interlock opens on every axis (an emergency stop): axes hold where they are.
+  void tripInterlock();
+  // For tests and the fuzzer: execute one message and return the reply (also what goes out on the wire).
+  devices::AclReply execute(std::string_view message, MonoNs now);
+
+ protected:
+  void onBytes(const std::uint8_t* data, std::size_t n, MonoNs now) override;
+  void onNewConnection() override { lines_.reset(); }
+
+ private:
+  TableMotion& table_;
+  AclTableSimConfig config_;
+  std::unique_ptr<devices::AclReplyFraming> framing_;
+  serial::LineSplitter lines_{32768};
+  std::mutex mutex_;
+  std::array<bool, 3> interlock_closed_{};
+  std::array<char, 3> mode_{{'O', 'O', 'O'}};
+};
+
+}  // namespace tsattitude::sim

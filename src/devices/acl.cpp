@@ -1,0 +1,257 @@
+#include "tsattitude/devices/acl.h"
+
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <optional>
+
+#include "tsattitude/base/parse.h"
+
+namespace tsattitude::devices {
+
+bool AclLineFraming::feed(const std::uint8_t* data, std::size_t n, const std::function<void(const AclReply&)>& sink) {
+  bool ok = true;
+  lines_.feed(data, n, [&](const serial::LineSplitter::Event& e) {
+    if (e.kind == serial::LineSplitter::Event::kOverlong) {
+      ok = false;
+      return;
+    }
+    sink(AclReply{0, std::string(trim(e.line))});
+  });
+  return ok;
+}
+
+std::string AclPrefixedFraming::encode(const AclReply& reply) const {
+  return std::to_string(reply.error_code) + "," + std::to_string(reply.data.size()) + ":" + reply.data + "\n";
+}
+
+bool AclPrefixedFraming::feed(const std::uint8_t* data, std::size_t n,
+                              const std::function<void(const AclReply&)>& sink) {
+  bool ok = true;
+  lines_.feed(data, n, [&](const serial::LineSplitter::Event& e) {
+    if (e.kind == serial::LineSplitter::Event::kOverlong) {
+      ok = false;
+      return;
+    }
+    std::string_view line = e.line;
+    size_t comma = line.find(','), colon = line.find(':');
+    if (comma == std::string_view::npos || colon == std::string_view::npos || comma > colon) {
+      ok = false;
+      return;
+    }
+    auto code = parseInt(line.substr(0, comma));
+    auto len = parseInt(line.substr(comma + 1, colon - comma - 1));
+    std::string_view body = line.substr(colon + 1);
+    if (!code || !len || *len < 0 || static_cast<size_t>(*len) != body.size()) {
+      ok = false;
+      return;
+    }
+    sink(AclReply{static_cast<int>(*code), std::string(body)});
+  });
+  return ok;
+}
+
+std::unique_ptr<AclReplyFraming> makeAclFraming(const std::string& name) {
+  if (name == "line") return std::make_unique<AclLineFraming>();
+  if (name == "prefixed") return std::make_unique<AclPrefixedFraming>();
+  return nullptr;
+}
+
+Result<std::vector<double>> parseAclNumbers(std::string_view data) {
+  std::vector<double> out;
+  for (auto field : splitFields(data, ';')) {
+    for (auto part : splitFields(field, ',')) {
+      auto v = parseDouble(trim(part));
+      if (!v || !std::isfinite(*v)) return makeError("ACL reply field '" + std::string(part.substr(0, 24)) +
+                                                     "' is not a number");
+      out.push_back(*v);
+    }
+  }
+  return out;
+}
+
+char parseAclMode(std::string_view text) {
+  text = trim(text);
+  if (text.empty()) return 0;
+  std::string lower;
+  for (char c : text) lower.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+  static const char* kModes[] = {"position", "rate", "arate", "synthesis", "track", "off"};
+  static const char kLetters[] = {'P', 'R', 'A', 'S', 'T', 'O'};
+  for (size_t i = 0; i < 6; ++i) {
+    std::string_view m = kModes[i];
+    if (lower.size() == 1 ? lower[0] == m[0] : lower == m) return kLetters[i];
+  }
+  return 0;
+}
+
+bool SettleCheck::update(MonoNs t_ns, double demand_deg, double position_deg, double rate_deg_s,
+                         bool profile_complete) {
+  bool inside = profile_complete && std::fabs(position_deg - demand_deg) < criteria_.tolerance_deg &&
+                std::fabs(rate_deg_s) < criteria_.max_rate_deg_s;
+  if (!inside) {
+    since_ns_ = -1;
+    settled_ = false;
+    return false;
+  }
+  if (since_ns_ < 0) since_ns_ = t_ns;
+  settled_ = t_ns - since_ns_ >= criteria_.hold_ns;
+  return settled_;
+}
+
+AclTable::AclTable(std::unique_ptr<serial::ByteTransport> transport, std::unique_ptr<AclReplyFraming> framing,
+                   AclOptions options, const Clock& clock)
+    : RotaryTable(transport->name(), clock, options.stale_after_ns),
+      transport_(std::move(transport)),
+      framing_(std::move(framing)),
+      options_(options) {}
+
+bool AclTable::connect() {
+  if (transport_->isOpen()) return true;
+  if (!transport_->ensureOpen(clock())) {
+    onDisconnected(transport_->lastOpenError().empty() ? transport_->name() + ": waiting to reconnect"
+                                                       : transport_->lastOpenError());
+    return false;
+  }
+  framing_->reset();
+  onConnected();
+  return true;
+}
+
+Result<std::string> AclTable::transact(const std::string& message) {
+  const std::string& dev = transport_->name();
+  if (!connect()) return makeError(dev + ": ACL: not connected (" + health().detail + ")");
+  bool expect = framing_->commandsAnswered() || message.find('?') != std::string::npos;
+  transport_->discardInput();  // a late answer to an earlier, timed-out query must not pass for this one's
+  if (!transport_->writeAll(message + "\n", options_.timeout_ms).ok()) {
+    onDisconnected(dev + ": write failed");
+    return makeError(dev + ": ACL '" + message + "': not connected (write failed)");
+  }
+  if (!expect) return std::string();
+  MonoNs deadline = monotonicNowNs() + static_cast<MonoNs>(options_.timeout_ms) * 1'000'000;
+  std::optional<AclReply> found;
+  std::uint8_t buffer[512];
+  while (!found) {
+    MonoNs left_ms = (deadline - monotonicNowNs()) / 1'000'000;
+    if (left_ms <= 0) break;
+    serial::ReadOutcome got = transport_->read(buffer, sizeof buffer, static_cast<int>(left_ms));
+    if (got.status == serial::IoStatus::kTimeout) break;
+    if (got.status != serial::IoStatus::kOk) {
+      onDisconnected(got.message);
+      return makeError(dev + ": ACL '" + message + "': not connected (" + got.message + ")");
+    }
+    if (!framing_->feed(buffer, got.n, [&](const AclReply& r) {
+          if (!found) found = r;
+        })) {
+      onProtocolError();
+    }
+  }
+  if (!found) {
+    onProtocolError();
+    return makeError(dev + ": ACL '" + message + "': no reply within " + std::to_string(options_.timeout_ms) +
+                     " ms (timeout)");
+  }
+  if (found->error_code != 0) {
+    onDeviceError(found->error_code, "ACL error " + std::to_string(found->error_code));
+    return makeError(dev + ": ACL '" + message + "': controller error " + std::to_string(found->error_code) +
+                     (found->data.empty() ? "" : " (" + found->data + ")"));
+  }
+  return found->data;
+}
+
+Result<std::string> AclTable::identify() { return transact("*IDN?"); }
+
+Status AclTable::enable() {
+  if (auto r = transact(":Interlock:Reset"); !r) return r.error();
+  std::string query;
+  for (int a = 1; a <= options_.axes; ++a) {
+    if (auto r = transact(":Interlock:Close " + std::to_string(a) + ";:Mode:Position " + std::to_string(a)); !r) {
+      return r.error();
+    }
+    query += (a > 1 ? ";:Mode? " : ":Mode? ") + std::to_string(a);
+  }
+  auto modes = transact(query);
+  if (!modes) return modes.error();
+  auto fields = splitFields(*modes, ';');
+  for (int a = 1; a <= options_.axes; ++a) {
+    if (static_cast<size_t>(a) > fields.size() || parseAclMode(fields[static_cast<size_t>(a - 1)]) != 'P') {
+      onDeviceError(0, "axis " + std::to_string(a) + " not in position mode");
+      return makeError(source() + ": ACL: axis " + std::to_string(a) + " did not enter position mode (reply '" +
+                       *modes + "'; interlock open?)");
+    }
+  }
+  return {};
+}
+
+Status AclTable::moveTo(int axis, double position_deg) {
+  if (axis < 1 || axis > options_.axes) return makeError(source() + ": ACL: no axis " + std::to_string(axis));
+  char buf[96];
+  std::snprintf(buf, sizeof buf, ":Demand:Position %d,%.6f", axis, position_deg);
+  if (auto r = transact(buf); !r) return r.error();
+  // Without an answer to a command (line framing), read the demand back to know it was taken.
+  auto back = transact(":Demand:Position? " + std::to_string(axis));
+  if (!back) return back.error();
+  auto v = parseAclNumbers(*back);
+  if (!v || v->size() != 1 || std::fabs((*v)[0] - position_deg) > 1e-5) {
+    onDeviceError(0, "demand refused");
+    return makeError(source() + ": ACL: axis " + std::to_string(axis) + " refused the demand (reads back '" + *back +
+                     "'; interlock open or not in position mode?)");
+  }
+  return {};
+}
+
+Result<TableState> AclTable::readState() {
+  std::string pos_q, rate_q, dyn_q;
+  for (int a = 1; a <= options_.axes; ++a) {
+    std::string n = std::to_string(a);
+    pos_q += a == 1 ? ":Read:Position? " + n : ";P? " + n;
+    rate_q += a == 1 ? ":Read:Rate? " + n : ";R? " + n;
+    dyn_q += a == 1 ? ":Status:CSR? A1DYN" : ";CSR? A" + n + "DYN";
+  }
+  auto pos = transact(pos_q);
+  if (!pos) return pos.error();
+  auto rate = transact(rate_q);
+  if (!rate) return rate.error();
+  auto dyn = transact(dyn_q);
+  if (!dyn) return dyn.error();
+  auto p = parseAclNumbers(*pos), r = parseAclNumbers(*rate), d = parseAclNumbers(*dyn);
+  size_t axes = static_cast<size_t>(options_.axes);
+  if (!p || !r || !d || p->size() != axes || r->size() != axes || d->size() != axes) {
+    onProtocolError();
+    return makeError(source() + ": ACL: unexpected state replies '" + *pos + "' '" + *rate + "' '" + *dyn + "'");
+  }
+  MonoNs t = clock().nowNs();
+  TableState s;
+  for (size_t i = 0; i < axes && i < 3; ++i) {
+    s.position_deg[i] = (*p)[i];
+    s.rate_deg_s[i] = (*r)[i];
+    s.profile_complete[i] = (static_cast<long>((*d)[i]) >> 8) & 1;  // A(n)DYN bit 8: Position Profile Complete
+  }
+  onGoodSample(t);
+  s.meta = meta(t);
+  return s;
+}
+
+Result<TableState> AclTable::waitSettled(unsigned axis_mask, const std::array<double, 3>& demand_deg, int timeout_ms,
+                                         SettleCriteria criteria) {
+  std::array<SettleCheck, 3> checks{SettleCheck(criteria), SettleCheck(criteria), SettleCheck(criteria)};
+  MonoNs deadline = monotonicNowNs() + static_cast<MonoNs>(timeout_ms) * 1'000'000;
+  for (;;) {
+    auto s = readState();
+    if (!s) return s;
+    bool all = true;
+    for (size_t i = 0; i < 3; ++i) {
+      if (!(axis_mask & (1u << i))) continue;
+      all = checks[i].update(s->meta.t_ns, demand_deg[i], s->position_deg[i], s->rate_deg_s[i],
+                             s->profile_complete[i]) && all;
+    }
+    if (all) return s;
+    if (monotonicNowNs() > deadline) {
+      return makeError(source() + ": ACL: not settled within " + std::to_string(timeout_ms) + " ms");
+    }
+    struct timespec ts{0, 10'000'000};  // poll at 100 Hz: well under the 0.3 s hold time
+    nanosleep(&ts, nullptr);
+  }
+}
+
+}  // namespace tsattitude::devices
