@@ -1,4 +1,4 @@
-foreach(module IN LISTS TSATTITUDE_MODULES ITEMS apps fakes)
+foreach(module IN LISTS TSATTITUDE_MODULES ITEMS apps fakes fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

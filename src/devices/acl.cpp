@@ -225,7 +225,12 @@ Result<TableState> AclTable::readState() {
   for (size_t i = 0; i < axes && i < 3; ++i) {
     s.position_deg[i] = (*p)[i];
     s.rate_deg_s[i] = (*r)[i];
-    s.profile_complete[i] = (static_cast<long>((*d)[i]) >> 8) & 1;  // A(n)DYN bit 8: Position Profile Complete
+    double reg = (*d)[i];
+    if (!(reg >= 0 && reg < 4294967296.0)) {  // a 32-bit register
+      onProtocolError();
+      return makeError(source() + ": ACL: A" + std::to_string(i + 1) + "DYN '" + *dyn + "' is not a register value");
+    }
+    s.profile_complete[i] = (static_cast<std::uint32_t>(reg) >> 8) & 1;  // A(n)DYN bit 8: Position Profile Complete
   }
   onGoodSample(t);
   s.meta = meta(t);
