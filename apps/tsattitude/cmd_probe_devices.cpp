@@ -68,6 +68,7 @@ std::function<int()> setupTotalStation(CLI::App& probe) {
     if (!transport) return fail(transport.message());
     devices::GeoComOptions opt;
     opt.crc = *crc;
+    opt.wait_time_ms = 3000;  // GetSimpleMea may wait this long for the distance started just before
     if (o->timeout_ms > 0) opt.timeout_ms = o->timeout_ms;
     devices::GeoComTotalStation ts(std::move(*transport), opt);
     auto id = ts.identify();

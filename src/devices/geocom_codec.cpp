@@ -174,7 +174,7 @@ Result<std::string> decodeGeoComString(std::string_view field) {
   std::string out;
   std::string_view body = field.substr(1, field.size() - 2);
   for (size_t i = 0; i < body.size(); ++i) {
-    if (body[i] == '\\' && i + 3 < body.size() + 0 && body[i + 1] == 'x' && hexDigit(body[i + 2]) >= 0 &&
+    if (body[i] == '\\' && i + 3 < body.size() && body[i + 1] == 'x' && hexDigit(body[i + 2]) >= 0 &&
         hexDigit(body[i + 3]) >= 0) {
       out.push_back(static_cast<char>(hexDigit(body[i + 2]) * 16 + hexDigit(body[i + 3])));
       i += 3;

@@ -53,11 +53,11 @@ TEST_P(TableSimTest, MovesAndSettlesAtTheDemand) {
   ASSERT_TRUE(id.ok()) << id.message();
   EXPECT_NE(id->find("ACUTROL3000"), std::string::npos);
   ASSERT_TRUE(t->enable().ok());
-  std::array<double, 3> demand{5.0, -3.0, 2.5};
+  std::array<double, 3> demand{30.0, -3.0, 2.5};
   for (int a = 1; a <= 3; ++a) ASSERT_TRUE(t->moveTo(a, demand[static_cast<size_t>(a - 1)]).ok());
   auto moving = t->readState();
   ASSERT_TRUE(moving.ok()) << moving.message();
-  EXPECT_FALSE(moving->profile_complete[0]) << "a 5° move at 20°/s takes longer than one query";
+  EXPECT_FALSE(moving->profile_complete[0]) << "a 30° move at 20°/s takes about 2 s, far longer than the queries";
   auto settled = t->waitSettled(0b111, demand, 10000);
   ASSERT_TRUE(settled.ok()) << settled.message();
   for (size_t i = 0; i < 3; ++i) {
