@@ -34,6 +34,8 @@ struct GeoComSimConfig {
 class GeoComSimulator final : public SimulatorBase {
  public:
   GeoComSimulator(GeoComSimConfig config, const InstrumentWorld& world, TableMotion& table);
+  // Stops the thread before this class's members go (the base destructor would be too late).
+  ~GeoComSimulator() override { stop(); }
 
   // The next `count` replies to `rpc` (-1: any RPC) carry RC = rc (or RC_COM = rc when as_com).
   void injectReturnCode(int rpc, int rc, int count = 1, bool as_com = false);

@@ -35,6 +35,8 @@ struct InclinometerSimConfig {
 class InclinometerSimulator final : public SimulatorBase {
  public:
   InclinometerSimulator(InclinometerSimConfig config, const InstrumentWorld& world, TableMotion& table);
+  // Stops the thread before this class's members go (the base destructor would be too late).
+  ~InclinometerSimulator() override { stop(); }
   void injectDeviceError(std::string text);
   // Adds a fixed offset to the true angles (e.g. to push a reading past the range).
   void setOffsetDeg(double x_deg, double y_deg);

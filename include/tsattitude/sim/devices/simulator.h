@@ -31,6 +31,7 @@ struct Endpoint {
   int tcp_port = 0;       // kTcp: 0 = ephemeral; always bound to 127.0.0.1
 };
 
+// Derived classes must call stop() in their own destructor: the thread calls their onBytes.
 class SimulatorBase {
  public:
   explicit SimulatorBase(std::string name, std::uint32_t seed = 1);

@@ -34,6 +34,8 @@ struct AclTableSimConfig {
 class AclTableSimulator final : public SimulatorBase {
  public:
   AclTableSimulator(AclTableSimConfig config, TableMotion& table);
+  // Stops the thread before this class's members go (the base destructor would be too late).
+  ~AclTableSimulator() override { stop(); }
   // The interlock opens on every axis (an emergency stop): axes hold where they are.
   void tripInterlock();
   // For tests and the fuzzer: execute one message and return the reply (also what goes out on the wire).
