@@ -123,7 +123,10 @@ Result<DeviceSimConfig> loadDeviceSimConfig(const std::string& path) {
     if (error.empty() && (c.table_port < 0 || c.table_port > 65535)) error = "table.port: 0-65535";
     if (error.empty() && (rate <= 0 || accel <= 0)) error = "table.max_rate_deg_s / max_accel_deg_s2 must be > 0";
     c.table.mode_as_words = mode_answer == "words";
-    for (auto& l : c.table_limits) l = AxisLimits{rate, accel};
+    for (auto& l : c.table_limits) {
+      l.max_rate_deg_s = rate;
+      l.max_accel_deg_s2 = accel;
+    }
   }
   if (!error.empty()) return makeError(path + ": " + error);
   return c;

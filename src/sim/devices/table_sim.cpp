@@ -211,9 +211,8 @@ devices::AclReply AclTableSimulator::execute(std::string_view message, MonoNs no
       }
       // Only the position-mode limits move this simulator.
       if (lower(trim(argv[0])).compare(0, 3, "pos") == 0) {
-        AxisLimits l;
-        l.max_rate_deg_s = leaf == "Rate" ? *v : 20.0;
-        l.max_accel_deg_s2 = leaf == "Acceleration" ? *v : 40.0;
+        AxisLimits l = table_.limits(a);
+        (leaf == "Rate" ? l.max_rate_deg_s : l.max_accel_deg_s2) = *v;
         table_.setLimits(a, l);
       }
     } else if (top == "Status" && leaf == "CSR" && query) {

@@ -33,6 +33,7 @@ void TableMotion::advance(MonoNs now) {
       if (a.profile_complete) {
         a.rate_deg_s = 0;
         a.accel_deg_s2 = 0;
+        a.complete_for_s += dt;
         continue;
       }
       double err = a.demand_deg - a.position_deg;
@@ -49,6 +50,7 @@ void TableMotion::advance(MonoNs now) {
         a.rate_deg_s = 0;
         a.accel_deg_s2 = 0;
         a.profile_complete = true;
+        a.complete_for_s = 0;
       }
     }
   }
@@ -60,6 +62,11 @@ void TableMotion::setDemand(int axis, double position_deg, MonoNs now) {
   AxisState& a = axes_[static_cast<size_t>(std::clamp(axis, 1, 3) - 1)];
   a.demand_deg = position_deg;
   a.profile_complete = a.position_deg == position_deg && a.rate_deg_s == 0;
+}
+
+AxisLimits TableMotion::limits(int axis) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return limits_[static_cast<size_t>(std::clamp(axis, 1, 3) - 1)];
 }
 
 void TableMotion::setLimits(int axis, AxisLimits limits) {
@@ -75,16 +82,28 @@ void TableMotion::setPosition(int axis, double position_deg, MonoNs now) {
   a.position_deg = a.demand_deg = position_deg;
 }
 
+TableMotion::AxisState TableMotion::reported(size_t i) const {
+  AxisState a = axes_[i];
+  const AxisLimits& l = limits_[i];
+  if (a.profile_complete && l.ring_amplitude_deg > 0 && a.complete_for_s < 20 * l.ring_tau_s) {
+    double t = a.complete_for_s, w = 2 * 3.14159265358979323846 * l.ring_hz;
+    double decay = l.ring_amplitude_deg * std::exp(-t / l.ring_tau_s);
+    a.position_deg += decay * std::sin(w * t);
+    a.rate_deg_s = decay * (w * std::cos(w * t) - std::sin(w * t) / l.ring_tau_s);
+  }
+  return a;
+}
+
 TableMotion::AxisState TableMotion::axis(int axis, MonoNs now) {
   std::lock_guard<std::mutex> lock(mutex_);
   advance(now);
-  return axes_[static_cast<size_t>(std::clamp(axis, 1, 3) - 1)];
+  return reported(static_cast<size_t>(std::clamp(axis, 1, 3) - 1));
 }
 
 TableAngles TableMotion::angles(MonoNs now) {
   std::lock_guard<std::mutex> lock(mutex_);
   advance(now);
-  return TableAngles{axes_[0].position_deg, axes_[1].position_deg, axes_[2].position_deg};
+  return TableAngles{reported(0).position_deg, reported(1).position_deg, reported(2).position_deg};
 }
 
 }  // namespace tsattitude::sim

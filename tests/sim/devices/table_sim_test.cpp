@@ -63,7 +63,7 @@ TEST_P(TableSimTest, MovesAndSettlesAtTheDemand) {
   for (size_t i = 0; i < 3; ++i) {
     EXPECT_NEAR(settled->position_deg[i], demand[i], 0.0003);
     EXPECT_TRUE(settled->profile_complete[i]);
-    EXPECT_EQ(settled->rate_deg_s[i], 0.0);
+    EXPECT_LT(std::fabs(settled->rate_deg_s[i]), 0.01);
   }
   EXPECT_EQ(t->health().state, HealthState::kGood);
 }
@@ -139,6 +139,34 @@ TEST(AclSimParser, ShortFormsChainsAndSubsystems) {
   EXPECT_EQ(sim.execute(":Bogus:Thing 1", now).error_code, 2);
   EXPECT_EQ(sim.execute(":D:P 9,1", now).error_code, 3);
   EXPECT_EQ(sim.execute(":D:DeltaPosition 1,181", now).error_code, 3);  // limited to 180° increments
+}
+
+TEST(TableMotionSim, TrapezoidWithinLimitsThenRingingAfterProfileComplete) {
+  MonoNs t0 = 1'000'000'000;
+  TableMotion m({}, t0);
+  m.setDemand(1, 10.0, t0);
+  // 10° at 20°/s with 40°/s²: 0.5 s accelerating (5°), then braking at once: a triangle of 2·√(10/40) = 1 s.
+  double max_rate = 0;
+  MonoNs t = t0;
+  TableMotion::AxisState s;
+  for (; t < t0 + 3'000'000'000; t += 5'000'000) {
+    s = m.axis(1, t);
+    max_rate = std::max(max_rate, std::fabs(s.rate_deg_s));
+    EXPECT_LE(std::fabs(s.accel_deg_s2), 40.0 + 1e-9);
+    if (s.profile_complete) break;
+  }
+  ASSERT_TRUE(s.profile_complete);
+  EXPECT_NEAR((t - t0) * 1e-9, 1.0, 0.05);
+  EXPECT_LE(max_rate, 20.0 + 1e-9);
+  EXPECT_GT(max_rate, 19.0);
+  // A quarter ring period after completion the axis is still off the demand by more than 1″ …
+  TableMotion::AxisState ringing = m.axis(1, t + 25'000'000);
+  EXPECT_TRUE(ringing.profile_complete);
+  EXPECT_GT(std::fabs(ringing.position_deg - 10.0), 0.0003);
+  // … and a second later it has rung out.
+  TableMotion::AxisState still = m.axis(1, t + 1'025'000'000);
+  EXPECT_NEAR(still.position_deg, 10.0, 1e-9);
+  EXPECT_EQ(still.rate_deg_s, 0.0);
 }
 
 TEST(AclSettleCheck, ProfileCompleteThenToleranceHeldForTheHoldTime) {

@@ -61,11 +61,16 @@ class DefaultWorld final : public InstrumentWorld {
 };
 
 // Three axes with a rate and an acceleration limit each: a demanded position is approached by a trapezoidal
-// profile (accelerate, cruise, brake) integrated in 1 ms steps up to the time asked for. Profile complete = at
-// the demand with zero rate. A small settling wobble (optional) models the servo ringing after the profile.
+// profile (accelerate, cruise, brake) integrated in 1 ms steps up to the time asked for. Profile complete = the
+// profile has reached the demand. After that the servo rings out: the reported position is
+// demand + A·exp(−t/τ)·sin(2π f t) (and the rate its derivative), so "profile complete" is not yet "settled" —
+// exactly the distinction docs/devices.md B §3.1 makes.
 struct AxisLimits {
   double max_rate_deg_s = 20.0;
   double max_accel_deg_s2 = 40.0;
+  double ring_amplitude_deg = 0.002;  // ≈ 7″ overshoot, decaying
+  double ring_tau_s = 0.05;
+  double ring_hz = 10.0;
 };
 
 class TableMotion {
@@ -74,12 +79,14 @@ class TableMotion {
 
   void setDemand(int axis, double position_deg, MonoNs now);  // axis 1…3
   void setLimits(int axis, AxisLimits limits);
+  AxisLimits limits(int axis);
   struct AxisState {
     double position_deg = 0;
     double rate_deg_s = 0;
     double accel_deg_s2 = 0;
     double demand_deg = 0;
     bool profile_complete = true;
+    double complete_for_s = 1e9;  // time since the profile completed (ringing)
   };
   AxisState axis(int axis, MonoNs now);
   TableAngles angles(MonoNs now);
@@ -88,6 +95,7 @@ class TableMotion {
 
  private:
   void advance(MonoNs now);
+  AxisState reported(size_t i) const;  // with the ringing added
   std::mutex mutex_;
   std::array<AxisLimits, 3> limits_;
   std::array<AxisState, 3> axes_{};
