@@ -14,7 +14,7 @@ total_station:          # GeoCOM over a pty
   fine_adjust_latency_ms: 300
   seed: 1
 inclinometer:           # over a pty
-  protocol: jewell-ascii        # or bcd68
+  protocol: jewell-ascii        # or bcd68, or nivel (range then defaults to 3 mrad)
   format: sim                   # jewell-ascii only: sim or xdr
   xdr_order: y-first            # or x-first
   noise_deg: 0.0025

@@ -95,7 +95,7 @@ std::function<int()> setupInclinometer(CLI::App& probe) {
   auto order = std::make_shared<std::string>("y-first");
   o->protocol = "jewell-ascii";
   CLI::App* cmd = probe.add_subcommand("inclinometer", "biaxial inclinometer: identity and one reading");
-  addLinkOptions(cmd, o.get(), "jewell-ascii or bcd68", 9600);
+  addLinkOptions(cmd, o.get(), "jewell-ascii, bcd68 or nivel", 9600);
   cmd->add_option("--xdr-order", *order, "XDR axis order: y-first (B's format line) or x-first (its example)");
   return [o, order] {
     auto protocol = devices::parseInclinometerProtocol(o->protocol);
@@ -107,6 +107,10 @@ std::function<int()> setupInclinometer(CLI::App& probe) {
     opt.protocol = *protocol;
     opt.xdr_order = *order == "x-first" ? devices::XdrOrder::kXFirst : devices::XdrOrder::kYFirst;
     if (o->timeout_ms > 0) opt.timeout_ms = o->timeout_ms;
+    if (opt.protocol == devices::InclinometerProtocol::kNivel) {
+      opt.rated_range_rad = 3.0e-3;  // NIVEL210 variant C, the widest (B §2.1)
+      if (o->timeout_ms <= 0) opt.timeout_ms = 3000;  // `G A` takes about 2 s on a real NIVEL
+    }
     devices::SerialInclinometer inc(std::move(*transport), opt);
     auto id = inc.identify();
     if (!id) return fail(id.message());

@@ -13,11 +13,16 @@ constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 Result<InclinometerProtocol> parseInclinometerProtocol(const std::string& name) {
   if (name == "jewell-ascii") return InclinometerProtocol::kJewellAscii;
   if (name == "bcd68") return InclinometerProtocol::kBcd68;
-  return makeError("unknown inclinometer protocol '" + name + "' (jewell-ascii, bcd68)");
+  if (name == "nivel") return InclinometerProtocol::kNivel;
+  return makeError("unknown inclinometer protocol '" + name + "' (jewell-ascii, bcd68, nivel)");
 }
 
 const char* toString(InclinometerProtocol protocol) {
-  return protocol == InclinometerProtocol::kBcd68 ? "bcd68" : "jewell-ascii";
+  switch (protocol) {
+    case InclinometerProtocol::kBcd68: return "bcd68";
+    case InclinometerProtocol::kNivel: return "nivel";
+    default: return "jewell-ascii";
+  }
 }
 
 SerialInclinometer::SerialInclinometer(std::unique_ptr<serial::ByteTransport> transport, InclinometerOptions options,
@@ -35,6 +40,7 @@ bool SerialInclinometer::connect() {
   }
   lines_.reset();
   frames_.reset();
+  nivel_.reset();
   onConnected();
   return true;
 }
@@ -46,6 +52,8 @@ Result<InclinometerReading> SerialInclinometer::poll() {
     transport_->discardInput();
     std::string request = options_.protocol == InclinometerProtocol::kBcd68
                               ? bcd68ReadRequest(options_.bcd68_address)
+                          : options_.protocol == InclinometerProtocol::kNivel
+                              ? nivelRequest(options_.nivel_addresses, "G A")
                               : jewellPollCommand(options_.jewell_target);
     if (!transport_->writeAll(request, options_.timeout_ms).ok()) {
       onDisconnected(dev + ": write failed");
@@ -63,7 +71,20 @@ Result<InclinometerReading> SerialInclinometer::poll() {
         onDisconnected(got.message);
         return makeError(dev + ": not connected (" + got.message + ")");
       }
-      if (options_.protocol == InclinometerProtocol::kBcd68) {
+      if (options_.protocol == InclinometerProtocol::kNivel) {
+        nivel_.feed(buffer, got.n, [&](const std::uint8_t* b, std::size_t n) {
+          if (found) return;
+          NivelParse p = parseNivelBlock(b, n);
+          if (p.status == NivelStatus::kOk && p.has_reading) {
+            found = Result<InclinometerReading>(p.reading);
+          } else if (p.status == NivelStatus::kOk && p.text.find(" F") != std::string::npos) {
+            onDeviceError(0, "NIVEL: outside the working range (F)");
+            found = Result<InclinometerReading>(makeError(dev + ": NIVEL says 'F' (outside its working range)"));
+          } else {
+            onProtocolError();
+          }
+        });
+      } else if (options_.protocol == InclinometerProtocol::kBcd68) {
         frames_.feed(buffer, got.n, [&](const std::uint8_t* f, std::size_t n) {
           if (found) return true;
           Bcd68Parse p = parseBcd68Frame(f, n);
@@ -131,6 +152,9 @@ Result<InclinationSample> SerialInclinometer::read() {
 Result<std::string> SerialInclinometer::identify() {
   auto r = poll();
   if (!r) return r.error();
+  if (options_.protocol == InclinometerProtocol::kNivel) {
+    return "Leica NIVEL200-family inclinometer (" + options_.nivel_addresses + ")";
+  }
   if (options_.protocol == InclinometerProtocol::kBcd68) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "0x68 BCD inclinometer at address 0x%02X", options_.bcd68_address);

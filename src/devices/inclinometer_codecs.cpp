@@ -200,4 +200,108 @@ Bcd68Parse parseBcd68Frame(const std::uint8_t* frame, std::size_t size) {
   return out;
 }
 
+std::string nivelRequest(std::string_view addresses, std::string_view command) {
+  std::string out;
+  out.push_back(static_cast<char>(kNivelSyn));
+  out.push_back(static_cast<char>(kNivelStx));
+  out += std::string(addresses) + " " + std::string(command);
+  out.push_back(static_cast<char>(kNivelEtx));
+  return out + "\r\n";
+}
+
+std::string nivelReply(std::string_view text) {
+  unsigned sum = 0;
+  for (unsigned char c : text) sum += c;
+  std::string out;
+  out.push_back(static_cast<char>(kNivelSyn));
+  out.push_back(static_cast<char>(kNivelStx));
+  out += text;
+  out.push_back(static_cast<char>(kNivelEtx));
+  out.push_back(static_cast<char>((sum >> 8) & 0xFF));
+  out.push_back(static_cast<char>(sum & 0xFF));
+  return out;
+}
+
+NivelParse parseNivelBlock(const std::uint8_t* block, std::size_t size) {
+  NivelParse out;
+  if (size < 5 || block[0] != kNivelSyn || block[1] != kNivelStx || block[size - 3] != kNivelEtx) {
+    out.error = "not a NIVEL block";
+    return out;
+  }
+  std::string_view text(reinterpret_cast<const char*>(block + 2), size - 5);
+  unsigned sum = 0;
+  for (unsigned char c : text) sum += c;
+  unsigned got = (static_cast<unsigned>(block[size - 2]) << 8) | block[size - 1];
+  if ((sum & 0xFFFF) != got) {
+    out.status = NivelStatus::kBadChecksum;
+    out.error = "NIVEL checksum " + std::to_string(got) + " should be " + std::to_string(sum & 0xFFFF);
+    return out;
+  }
+  out.text = std::string(text);
+  // "C1N1 X:-0.084 Y:+0.296 T:+24.4": address block, then space-separated key:value items.
+  if (text.size() < 5 || text[4] != ' ') {
+    out.error = "NIVEL reply without an address block";
+    return out;
+  }
+  bool have_x = false, have_y = false;
+  for (std::string_view item : splitFields(text.substr(5), ' ')) {
+    if (item.size() < 3 || item[1] != ':') continue;
+    auto v = parseDouble(item.substr(2));
+    if (!v || !std::isfinite(*v)) {
+      out.error = "NIVEL value '" + std::string(item.substr(0, 16)) + "' is not a number";
+      return out;
+    }
+    if (item[0] == 'X') {
+      out.reading.x_rad = *v * 1e-3;
+      have_x = true;
+    } else if (item[0] == 'Y') {
+      out.reading.y_rad = *v * 1e-3;
+      have_y = true;
+    } else if (item[0] == 'T') {
+      out.reading.temperature_c = *v;
+      out.reading.has_temperature = true;
+    }
+  }
+  out.has_reading = have_x && have_y;
+  out.status = NivelStatus::kOk;
+  return out;
+}
+
+std::size_t NivelSplitter::feed(const std::uint8_t* data, std::size_t n,
+                                const std::function<void(const std::uint8_t*, std::size_t)>& sink) {
+  std::size_t skipped = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    char c = static_cast<char>(data[i]);
+    if (buffer_.empty()) {
+      if (data[i] == kNivelSyn) buffer_.push_back(c);
+      else ++skipped;
+      continue;
+    }
+    if (buffer_.size() == 1 && data[i] != kNivelStx) {
+      ++skipped;
+      buffer_.clear();
+      if (data[i] == kNivelSyn) buffer_.push_back(c);
+      continue;
+    }
+    std::size_t etx = buffer_.find(static_cast<char>(kNivelEtx), 2);
+    if (data[i] == kNivelSyn && etx == std::string::npos) {
+      // The text is printable ASCII, so a SYN before ETX starts a new block: the one before was truncated.
+      skipped += buffer_.size();
+      buffer_.assign(1, c);
+      continue;
+    }
+    buffer_.push_back(c);
+    // ETX followed by the two checksum bytes ends the block (checksum bytes may take any value).
+    if (etx == std::string::npos && data[i] == kNivelEtx) etx = buffer_.size() - 1;
+    if (etx != std::string::npos && buffer_.size() == etx + 3) {
+      sink(reinterpret_cast<const std::uint8_t*>(buffer_.data()), buffer_.size());
+      buffer_.clear();
+    } else if (buffer_.size() >= max_) {
+      skipped += buffer_.size();
+      buffer_.clear();
+    }
+  }
+  return skipped;
+}
+
 }  // namespace tsattitude::devices

@@ -163,5 +163,58 @@ TEST(Bcd68, EverySplitWithGarbageTruncationAndBadChecksum) {
       });
 }
 
+TEST(Nivel, ChecksumsOfTheManualsExamples) {
+  // "C1N1 X:+0.766" sums to 721 = 0x02D1; "C1N1 X:-0.084 Y:+0.296 T:+24.4" to 1610 = <6><74> (B §2.1).
+  std::string a = nivelReply("C1N1 X:+0.766");
+  EXPECT_EQ(a.substr(a.size() - 2), testing::bytes({0x02, 0xD1}));
+  std::string b = nivelReply("C1N1 X:-0.084 Y:+0.296 T:+24.4");
+  EXPECT_EQ(b.substr(b.size() - 2), testing::bytes({6, 74}));
+  NivelParse p = parseNivelBlock(reinterpret_cast<const std::uint8_t*>(b.data()), b.size());
+  ASSERT_EQ(p.status, NivelStatus::kOk) << p.error;
+  ASSERT_TRUE(p.has_reading);
+  EXPECT_DOUBLE_EQ(p.reading.x_rad, -0.084e-3);
+  EXPECT_DOUBLE_EQ(p.reading.y_rad, 0.296e-3);
+  EXPECT_DOUBLE_EQ(p.reading.temperature_c, 24.4);
+  NivelParse x_only = parseNivelBlock(reinterpret_cast<const std::uint8_t*>(a.data()), a.size());
+  EXPECT_EQ(x_only.status, NivelStatus::kOk);
+  EXPECT_FALSE(x_only.has_reading) << "G X alone is not a biaxial reading";
+  b[b.size() - 1] ^= 1;
+  EXPECT_EQ(parseNivelBlock(reinterpret_cast<const std::uint8_t*>(b.data()), b.size()).status,
+            NivelStatus::kBadChecksum);
+  EXPECT_EQ(nivelRequest("N1C1", "G A"), testing::bytes({0x16, 0x02}) + "N1C1 G A" + testing::bytes({0x03}) + "\r\n");
+}
+
+TEST(Nivel, EverySplitWithGarbageTruncationBadChecksumAndOverlong) {
+  std::string good1 = nivelReply("C1N1 X:-0.084 Y:+0.296 T:+24.4");
+  std::string good2 = nivelReply("C1N1 X:+1.000 Y:-2.000 T:+20.0");
+  std::string bad = good1;
+  bad[8] = '9';  // checksum no longer matches
+  std::string overlong = testing::bytes({0x16, 0x02}) + std::string(300, 'A');
+  std::string stream = "junk\x16x" + good1 + bad + good1.substr(0, 10) /* truncated */ + good1 + overlong + good2;
+  struct State {
+    NivelSplitter splitter{128};
+    std::vector<InclinometerReading> readings;
+    int bad = 0;
+  } st;
+  testing::forEverySplit(
+      stream, [&] { st = State{}; },
+      [&](std::string_view piece) {
+        st.splitter.feed(reinterpret_cast<const std::uint8_t*>(piece.data()), piece.size(),
+                         [&](const std::uint8_t* blk, std::size_t n) {
+                           NivelParse p = parseNivelBlock(blk, n);
+                           if (p.status == NivelStatus::kOk && p.has_reading) st.readings.push_back(p.reading);
+                           if (p.status != NivelStatus::kOk) ++st.bad;
+                         });
+      },
+      [&](const std::string& how) {
+        ASSERT_EQ(st.readings.size(), 3u) << how;  // the block after the truncated one is found too
+        EXPECT_DOUBLE_EQ(st.readings[0].x_rad, -0.084e-3) << how;
+        EXPECT_DOUBLE_EQ(st.readings[1].x_rad, -0.084e-3) << how;
+        EXPECT_DOUBLE_EQ(st.readings[2].y_rad, -2.0e-3) << how;
+        EXPECT_GE(st.bad, 1) << how;
+        EXPECT_LE(st.splitter.capacity(), 256u) << how;
+      });
+}
+
 }  // namespace
 }  // namespace tsattitude::devices

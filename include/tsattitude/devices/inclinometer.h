@@ -1,4 +1,5 @@
-// Inclinometer drivers: Jewell-style ASCII (SIM and XDR) and the binary 0x68 BCD frame. Each polls one reading
+// Inclinometer drivers: Jewell-style ASCII (SIM and XDR), the binary 0x68 BCD frame, and Leica NIVEL210/220 blocks
+// (set rated_range_rad to the NIVEL variant's range: ±1.51, ±2.51 or ±3.00 mrad). Each polls one reading
 // per read() (request, then wait up to timeout_ms for the reply), converts to radians and checks it against the
 // sensor's rated range (±15° by default, the paper's class) and sin²η + sin²μ < 1 (docs/math.md): a reading outside
 // is returned with health kOutOfRange and an error, never clamped. The transport is reopened after a hang-up.
@@ -14,8 +15,8 @@
 
 namespace tsattitude::devices {
 
-enum class InclinometerProtocol { kJewellAscii, kBcd68 };
-Result<InclinometerProtocol> parseInclinometerProtocol(const std::string& name);  // "jewell-ascii", "bcd68"
+enum class InclinometerProtocol { kJewellAscii, kBcd68, kNivel };
+Result<InclinometerProtocol> parseInclinometerProtocol(const std::string& name);  // "jewell-ascii", "bcd68", "nivel"
 const char* toString(InclinometerProtocol protocol);
 
 struct InclinometerOptions {
@@ -27,6 +28,7 @@ struct InclinometerOptions {
   XdrOrder xdr_order = XdrOrder::kYFirst;
   std::string jewell_target = "99";
   std::uint8_t bcd68_address = 0x00;
+  std::string nivel_addresses = "N1C1";  // sensor N1, controller C1 (the manual's examples; OpenADMS uses N0C0)
   MonoNs stale_after_ns = 2'000'000'000;
 };
 
@@ -44,6 +46,7 @@ class SerialInclinometer final : public Inclinometer {
   InclinometerOptions options_;
   serial::LineSplitter lines_{256};
   serial::FrameSplitter frames_{serial::FrameSplitter::Config{kBcd68Sync, 1, 1, 5, 32}};
+  NivelSplitter nivel_{128};
   std::string last_serial_;
 };
 

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 
@@ -65,5 +66,39 @@ Bcd68Parse parseBcd68Frame(const std::uint8_t* frame, std::size_t size);
 // 3-byte BCD SXX.XXX; nullopt-like error when a digit is not 0-9.
 Result<double> decodeBcd3(const std::uint8_t* bytes);
 Result<std::string> encodeBcd3(double value);  // |value| < 100, 3 decimals
+
+// Leica NIVEL210/220 block protocol (B §2.1):
+//   host → sensor  0x16 0x02 <N1C1 G A> 0x03 CR LF   (the sensor ignores the checksum it receives; hosts send CR LF)
+//   sensor → host  0x16 0x02 <C1N1 X:-0.084 Y:+0.296 T:+24.4> 0x03 csHi csLo
+// csHi csLo = the 16-bit sum of the text between STX and ETX, as two raw bytes (every example in the manual; its
+// prose says "hexadecimal notation"). X = cross and Y = length inclination in mrad, T in °C.
+constexpr std::uint8_t kNivelSyn = 0x16, kNivelStx = 0x02, kNivelEtx = 0x03;
+std::string nivelRequest(std::string_view addresses, std::string_view command);  // ("N1C1", "G A")
+std::string nivelReply(std::string_view text);                                // for the simulator
+enum class NivelStatus { kOk, kBadChecksum, kMalformed };
+struct NivelParse {
+  NivelStatus status = NivelStatus::kMalformed;
+  std::string text;  // "C1N1 X:…" between STX and ETX
+  InclinometerReading reading;
+  bool has_reading = false;
+  std::string error;
+};
+// One block: SYN STX text ETX csHi csLo.
+NivelParse parseNivelBlock(const std::uint8_t* block, std::size_t size);
+// Cuts blocks out of a stream (bounded: a block longer than max_bytes is dropped and the search resumes).
+class NivelSplitter {
+ public:
+  explicit NivelSplitter(std::size_t max_bytes = 128) : max_(max_bytes) { buffer_.reserve(max_); }
+  // sink(block, size) for each SYN STX … ETX cs cs block; returns bytes skipped as garbage.
+  std::size_t feed(const std::uint8_t* data, std::size_t n,
+                   const std::function<void(const std::uint8_t*, std::size_t)>& sink);
+  void reset() { buffer_.clear(); }
+  std::size_t buffered() const { return buffer_.size(); }
+  std::size_t capacity() const { return buffer_.capacity(); }
+
+ private:
+  std::size_t max_;
+  std::string buffer_;
+};
 
 }  // namespace tsattitude::devices

@@ -1,6 +1,8 @@
 #include "tsattitude/sim/devices/inclinometer_sim.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "tsattitude/base/parse.h"
@@ -42,6 +44,31 @@ void InclinometerSimulator::reading(MonoNs now, double* x_deg, double* y_deg, do
 }
 
 void InclinometerSimulator::onBytes(const std::uint8_t* data, std::size_t n, MonoNs now) {
+  if (config_.protocol == InclinometerSimProtocol::kNivel) {
+    // The host's block ends in ETX CR LF (no checksum): the splitter takes ETX plus the next two bytes.
+    nivel_.feed(data, n, [&](const std::uint8_t* b, std::size_t size) {
+      std::string_view text(reinterpret_cast<const char*>(b + 2), size - 5);
+      if (text.size() < 6) return;
+      countRequest();
+      std::string from = std::string(text.substr(2, 2)) + std::string(text.substr(0, 2));  // C1N1
+      if (from[2] == 'N' && from[3] == '0') from[3] = '1';  // a broadcast is answered with the own address
+      std::string_view cmd = trim(text.substr(5));
+      double x, y, t;
+      reading(now, &x, &y, &t);
+      constexpr double kMradPerDeg = 3.14159265358979323846 / 180.0 * 1000.0;
+      char buf[96];
+      if (cmd == "G A") {
+        std::snprintf(buf, sizeof buf, " X:%+.3f Y:%+.3f T:%+.1f", x * kMradPerDeg, y * kMradPerDeg, t);
+      } else if (cmd == "G P") {
+        bool inside = std::fabs(x) < config_.range_deg && std::fabs(y) < config_.range_deg;
+        std::snprintf(buf, sizeof buf, " %s", inside ? "OK" : "F");
+      } else {
+        return;  // unknown command: the sensor stays silent [inference]
+      }
+      reply(devices::nivelReply(from + buf), config_.latency_ms);
+    });
+    return;
+  }
   if (config_.protocol == InclinometerSimProtocol::kBcd68) {
     frames_.feed(data, n, [&](const std::uint8_t* f, std::size_t size) {
       unsigned sum = 0;

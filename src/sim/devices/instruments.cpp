@@ -93,14 +93,17 @@ Result<DeviceSimConfig> loadDeviceSimConfig(const std::string& path) {
     get(inc, "inclinometer", "address", &address, &error);
     get(inc, "inclinometer", "latency_ms", &c.inclinometer.latency_ms, &error);
     get(inc, "inclinometer", "seed", &c.inclinometer.seed, &error);
-    if (error.empty() && protocol != "jewell-ascii" && protocol != "bcd68") {
-      error = "inclinometer.protocol: '" + protocol + "' is neither jewell-ascii nor bcd68";
+    if (error.empty() && protocol != "jewell-ascii" && protocol != "bcd68" && protocol != "nivel") {
+      error = "inclinometer.protocol: '" + protocol + "' is not jewell-ascii, bcd68 or nivel";
     }
+    // A NIVEL210 measures ±3.00 mrad at most (variant C): its default range, unless given.
+    if (protocol == "nivel" && !inc["range_deg"]) c.inclinometer.range_deg = 3.0e-3 * 180.0 / 3.14159265358979323846;
     if (error.empty() && format != "sim" && format != "xdr") error = "inclinometer.format: sim or xdr";
     if (error.empty() && order != "y-first" && order != "x-first") error = "inclinometer.xdr_order: y-first or x-first";
     if (error.empty() && (address < 0 || address > 255)) error = "inclinometer.address: 0-255";
-    c.inclinometer.protocol =
-        protocol == "bcd68" ? InclinometerSimProtocol::kBcd68 : InclinometerSimProtocol::kJewellAscii;
+    c.inclinometer.protocol = protocol == "bcd68"   ? InclinometerSimProtocol::kBcd68
+                              : protocol == "nivel" ? InclinometerSimProtocol::kNivel
+                                                    : InclinometerSimProtocol::kJewellAscii;
     c.inclinometer.xdr = format == "xdr";
     c.inclinometer.xdr_order = order == "x-first" ? devices::XdrOrder::kXFirst : devices::XdrOrder::kYFirst;
     c.inclinometer.address = static_cast<std::uint8_t>(address);
@@ -174,8 +177,9 @@ std::string SimulatedInstruments::describeJson() const {
   nlohmann::json j;
   j["total_station"] = total_station_->address();
   j["inclinometer"] = inclinometer_->address();
-  j["inclinometer_protocol"] =
-      config_.inclinometer.protocol == InclinometerSimProtocol::kBcd68 ? "bcd68" : "jewell-ascii";
+  j["inclinometer_protocol"] = config_.inclinometer.protocol == InclinometerSimProtocol::kBcd68   ? "bcd68"
+                               : config_.inclinometer.protocol == InclinometerSimProtocol::kNivel ? "nivel"
+                                                                                                   : "jewell-ascii";
   j["table"] = table_->address();
   return j.dump();
 }

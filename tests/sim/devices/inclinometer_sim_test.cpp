@@ -22,6 +22,7 @@ using testing::eventually;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 // 6σ of the simulator's 0.0025° noise, plus the wire's 0.001° resolution (ASCII and BCD both carry 3 decimals).
 constexpr double kTol = (6 * 0.0025 + 0.001) * kDeg;
+constexpr double kNivelRangeRad = 3.0e-3;  // NIVEL210 variant C
 
 struct Param {
   InclinometerSimProtocol sim;
@@ -38,6 +39,7 @@ class InclinometerSimTest : public ::testing::TestWithParam<Param> {
     c.protocol = GetParam().sim;
     c.xdr = GetParam().xdr;
     c.xdr_order = GetParam().order;
+    if (GetParam().sim == InclinometerSimProtocol::kNivel) c.range_deg = kNivelRangeRad / kDeg;
     sim_ = std::make_unique<InclinometerSimulator>(c, world_, table_);
     ASSERT_TRUE(sim_->start(Endpoint{Endpoint::kPty, link_, 0}).ok());
   }
@@ -48,6 +50,7 @@ class InclinometerSimTest : public ::testing::TestWithParam<Param> {
     o.protocol = GetParam().driver;
     o.xdr_order = GetParam().order;
     o.timeout_ms = timeout_ms;
+    if (GetParam().driver == InclinometerProtocol::kNivel) o.rated_range_rad = kNivelRangeRad;
     return std::make_unique<SerialInclinometer>(std::move(port), o);
   }
   testing::TempDir dir_;
@@ -61,7 +64,10 @@ TEST_P(InclinometerSimTest, ReadingsFollowTheTiltedTable) {
   auto inc = driver();
   auto id = inc->identify();
   ASSERT_TRUE(id.ok()) << id.message();
-  for (auto [beta, gamma] : {std::pair{0.0, 0.0}, std::pair{5.0, -3.0}, std::pair{-10.0, 10.0}}) {
+  // A NIVEL measures ±3 mrad (±0.17°); the others ±15°.
+  double scale = GetParam().sim == InclinometerSimProtocol::kNivel ? 0.01 : 1.0;
+  for (auto [beta_, gamma_] : {std::pair{0.0, 0.0}, std::pair{5.0, -3.0}, std::pair{-10.0, 10.0}}) {
+    double beta = beta_ * scale, gamma = gamma_ * scale;
     MonoNs now = monotonicNowNs();
     table_.setPosition(2, beta, now);
     table_.setPosition(3, gamma, now);
@@ -132,9 +138,12 @@ INSTANTIATE_TEST_SUITE_P(
                       Param{InclinometerSimProtocol::kJewellAscii, true, devices::XdrOrder::kXFirst,
                             InclinometerProtocol::kJewellAscii},
                       Param{InclinometerSimProtocol::kBcd68, false, devices::XdrOrder::kYFirst,
-                            InclinometerProtocol::kBcd68}),
+                            InclinometerProtocol::kBcd68},
+                      Param{InclinometerSimProtocol::kNivel, false, devices::XdrOrder::kYFirst,
+                            InclinometerProtocol::kNivel}),
     [](const ::testing::TestParamInfo<Param>& p) {
       if (p.param.sim == InclinometerSimProtocol::kBcd68) return std::string("Bcd68");
+      if (p.param.sim == InclinometerSimProtocol::kNivel) return std::string("Nivel");
       if (!p.param.xdr) return std::string("JewellSim");
       return std::string(p.param.order == devices::XdrOrder::kYFirst ? "JewellXdrYFirst" : "JewellXdrXFirst");
     });

@@ -159,6 +159,16 @@ TEST(SimDevicesProgram, ConfigSelectsTheBinaryInclinometerAndBadKeysAreNamed) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   sim.stop();
 
+  f = std::fopen(cfg.c_str(), "w");
+  std::fputs("inclinometer:\n  protocol: nivel\n", f);
+  std::fclose(f);
+  SimProcess nivel({"--config", cfg});
+  EXPECT_EQ(jsonString(nivel.line(), "inclinometer_protocol"), "nivel") << nivel.line();
+  r = runTool("probe inclinometer --protocol nivel --port " + jsonString(nivel.line(), "inclinometer"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("NIVEL200-family"), std::string::npos) << r.output;
+  nivel.stop();
+
   auto bad = loadDeviceSimConfig(TSATTITUDE_SOURCE_DIR "/config/sim-devices.yaml");
   EXPECT_TRUE(bad.ok()) << bad.message();
   f = std::fopen(cfg.c_str(), "w");

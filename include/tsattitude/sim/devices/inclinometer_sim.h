@@ -1,6 +1,7 @@
 // InclinometerSimulator: a biaxial inclinometer over a pseudo-terminal, speaking either the Jewell-style ASCII
 // protocol (answers `*99…XY` with a SIM or XDR line; `*9900SO-SIM` / `*9900SO-XDR` switch the format, as the real
-// sensor's SO command does) or the binary 0x68 BCD frame (answers a read request 0x04 with a 0x84 data frame).
+// sensor's SO command does), the binary 0x68 BCD frame (answers a read request 0x04 with a 0x84 data frame), or
+// the Leica NIVEL block protocol (answers `G A` with X/Y in mrad and T; `G P` with OK/F).
 // Its true η, μ come from the InstrumentWorld at the table's current angles; it adds Gaussian noise (0.0025° by
 // default, the paper's bench) and saturates at its measuring range, as a real sensor does.
 // Faults (any thread): silence, garble, hang-up (SimulatorBase); injectDeviceError (the next reply is
@@ -18,7 +19,7 @@
 
 namespace tsattitude::sim {
 
-enum class InclinometerSimProtocol { kJewellAscii, kBcd68 };
+enum class InclinometerSimProtocol { kJewellAscii, kBcd68, kNivel };
 
 struct InclinometerSimConfig {
   InclinometerSimProtocol protocol = InclinometerSimProtocol::kJewellAscii;
@@ -46,6 +47,7 @@ class InclinometerSimulator final : public SimulatorBase {
   void onNewConnection() override {
     lines_.reset();
     frames_.reset();
+    nivel_.reset();
   }
   bool lineProtocol() const override { return config_.protocol == InclinometerSimProtocol::kJewellAscii; }
 
@@ -56,6 +58,7 @@ class InclinometerSimulator final : public SimulatorBase {
   TableMotion& table_;
   serial::LineSplitter lines_{128};
   serial::FrameSplitter frames_{serial::FrameSplitter::Config{devices::kBcd68Sync, 1, 1, 5, 32}};
+  devices::NivelSplitter nivel_{128};
   bool xdr_;
   std::mutex mutex_;
   std::string pending_error_;
