@@ -14,7 +14,8 @@ foreach(module IN LISTS TSATTITUDE_MODULES)
     target_link_libraries(tsattitude_bench PRIVATE tsattitude::${module})
   endif()
 endforeach()
-# The sim parts (spot_bench renders its frames with sim_render) and OpenCV (spot_bench's baseline).
+# The sim parts (spot_bench renders its frames with sim_render; camera_bench serves the simulated GigE camera)
+# and OpenCV (spot_bench's baseline).
 foreach(part render bench devices camera)
   if(TARGET tsattitude_sim_${part})
     target_link_libraries(tsattitude_bench PRIVATE tsattitude::sim_${part})
