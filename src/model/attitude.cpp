@@ -1,5 +1,6 @@
 #include "tsattitude/model/attitude.h"
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
 #include <cmath>

@@ -1,5 +1,7 @@
 #include "tsattitude/model/wahba.h"
 
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <Eigen/SVD>
 
 #include <cmath>

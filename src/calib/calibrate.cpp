@@ -1,0 +1,414 @@
+#include "tsattitude/calib/calibrate.h"
+
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "imaging_problem.h"
+#include "tsattitude/model/beam.h"
+#include "tsattitude/model/fusion.h"
+#include "tsattitude/model/inclinometer.h"
+#include "tsattitude/model/rotation.h"
+#include "tsattitude/model/wahba.h"
+
+namespace tsattitude::calib {
+
+namespace {
+
+constexpr double kDegPerRad = 57.29577951308232;
+
+// Fewer accepted spots than this and eq 14 (10 unknowns, 2 residuals a spot) has too little redundancy for a
+// residual variance worth the name: 8 spots give 6 degrees of freedom.
+constexpr int kMinImagingPoses = 8;
+// Three up directions spanning two axes fix the three angles of eq 20 with one degree of freedom left.
+constexpr int kMinInclinometerPoses = 3;
+// Reciprocal condition of the column-scaled Jacobian below which a parameter counts as undetermined.
+constexpr double kMinReciprocalCondition = 1e-10;
+
+std::string fmt(double v, int precision = 4) {
+  std::ostringstream s;
+  s.precision(precision);
+  s << v;
+  return s.str();
+}
+
+// Names the parameter the poses leave free, and what it trades off with, from the null space of the
+// column-scaled Jacobian.
+std::string undeterminedMessage(const Eigen::MatrixXd& j_scaled, const Eigen::JacobiSVD<Eigen::MatrixXd>& svd) {
+  const Eigen::VectorXd null = svd.matrixV().col(svd.matrixV().cols() - 1);
+  int main_index = 0;
+  null.cwiseAbs().maxCoeff(&main_index);
+  std::string partners;
+  for (int i = 0; i < null.size(); ++i) {
+    if (i != main_index && std::abs(null(i)) > 0.2) {
+      partners += partners.empty() ? "" : ", ";
+      partners += imagingParamName(i);
+    }
+  }
+  std::string msg = std::string("the imaging poses do not determine ") + imagingParamName(main_index);
+  if (j_scaled.col(main_index).norm() < 1e-12) {
+    msg += ": no spot depends on it";
+  } else if (!partners.empty()) {
+    msg += ": its effect on the spots cannot be told apart from that of " + partners;
+  }
+  msg += " (vary both table axes α and β over a wider range)";
+  return msg;
+}
+
+}  // namespace
+
+const char* imagingParamName(int index) {
+  static const char* const kNames[kImagingParamCount] = {"ax", "ay", "u0", "v0", "k1", "k2", "beam_yaw (phi)",
+                                                        "camera_from_table rx", "camera_from_table ry",
+                                                        "camera_from_table rz"};
+  return index >= 0 && index < kImagingParamCount ? kNames[index] : "?";
+}
+
+Result<BenchData> prepareBenchData(const formats::Observations& obs, const SensorDescription& sensor) {
+  BenchData data;
+  data.source = obs.source;
+  const formats::ObservationRow* reference = nullptr;
+  for (const auto& r : obs.rows) {
+    if (r.step == formats::Step::kReference) {
+      if (reference != nullptr) {
+        return makeError(obs.source + ":" + std::to_string(r.line) + ": a second reference row (the first is on line " +
+                         std::to_string(reference->line) + ")");
+      }
+      if (r.alpha_deg != 0 || r.beta_deg != 0 || r.gamma_deg != 0) {
+        return makeError(obs.source + ":" + std::to_string(r.line) +
+                         ": the reference row must be at alpha = beta = gamma = 0");
+      }
+      reference = &r;
+    }
+  }
+  if (reference == nullptr) {
+    return makeError(obs.source + ": no reference row (step 'reference' at alpha = beta = gamma = 0): the beam "
+                                  "deviations of eq 12 are measured against it");
+  }
+  data.reference_row = reference->row;
+  constexpr double kRadPerDeg = 1 / kDegPerRad;
+  for (const auto& r : obs.rows) {
+    if (r.step == formats::Step::kImaging) {
+      if (!r.has_spot) {
+        data.imaging_without_spot.push_back(r.row);
+        continue;
+      }
+      const model::BeamDeviation d = model::beamDeviation(r.hz_rad, r.v_rad, reference->hz_rad, reference->v_rad);
+      data.imaging.push_back({r.row, r.alpha_deg * kRadPerDeg, r.beta_deg * kRadPerDeg, r.gamma_deg * kRadPerDeg,
+                              d.dphi_rad, d.dpsi_rad, {r.u_px, r.v_px}});
+    } else if (r.step == formats::Step::kInclinometer) {
+      const model::UpVector up = model::upInInclinometer(r.eta_rad, r.mu_rad, sensor.inclinometer_range_rad);
+      if (!up.ok()) {
+        return makeError(obs.source + ":" + std::to_string(r.line) + ": inclinometer reading (eta " +
+                         fmt(r.eta_rad) + " rad, mu " + fmt(r.mu_rad) + " rad) is invalid: " + model::toString(up.status));
+      }
+      if (r.alpha_deg != 0) {
+        return makeError(obs.source + ":" + std::to_string(r.line) +
+                         ": inclinometer poses keep alpha at 0 (eq 15 turns only the vertical and roll axes)");
+      }
+      data.inclinometer.push_back({r.row, r.beta_deg * kRadPerDeg, r.gamma_deg * kRadPerDeg, up.up_in_inclinometer});
+    }
+  }
+  return data;
+}
+
+namespace {
+
+// Starting point: the ideal camera and nominal φ; camera_from_table from the spots' rays under the ideal camera
+// against the table-frame beams (Procrustes), so that a mounting far from nominal still converges.
+ImagingParameters initialParameters(const BenchData& data, const SensorDescription& sensor) {
+  ImagingParameters p;
+  const model::CameraIntrinsics ideal = sensor.idealCamera();
+  const auto a = ideal.toArray();
+  std::copy(a.begin(), a.end(), p.intrinsics);
+  p.beam_yaw_rad = sensor.beam_yaw_rad;
+  p.setCameraFromTable(sensor.camera_from_table);
+  std::vector<Eigen::Vector3d> in_table, in_camera;
+  for (const auto& o : data.imaging) {
+    const model::Unprojection ray = model::unproject(ideal, o.uv_px);
+    if (!ray.ok()) continue;
+    in_table.push_back(model::tableFromBase(o.alpha_rad, o.beta_rad, o.gamma_rad) *
+                       model::referenceBeamInBase(p.beam_yaw_rad, 0.0, o.dphi_rad, o.dpsi_rad));
+    in_camera.push_back(ray.ray_in_camera);
+  }
+  const auto r = model::orthogonalProcrustes(in_table, in_camera);
+  if (r.ok()) p.setCameraFromTable(r.value());
+  return p;
+}
+
+struct ImagingFit {
+  ImagingParameters params;
+  std::vector<bool> use;
+  std::vector<Eigen::Vector2d> predicted;
+  std::vector<bool> predicted_ok;
+  SolverReport report;
+  ImagingCovariance covariance = ImagingCovariance::Zero();
+  double sigma_px = 0;
+  int used = 0;
+};
+
+void predictAll(const BenchData& data, ImagingFit* fit) {
+  fit->predicted.assign(data.imaging.size(), Eigen::Vector2d::Zero());
+  fit->predicted_ok.assign(data.imaging.size(), false);
+  for (size_t i = 0; i < data.imaging.size(); ++i) {
+    fit->predicted_ok[i] = spotPrediction(data.imaging[i], fit->params, 0.0, &fit->predicted[i]);
+  }
+}
+
+}  // namespace
+
+Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescription& sensor,
+                                      const SolveOptions& options) {
+  const int n_img = static_cast<int>(data.imaging.size());
+  if (n_img < kMinImagingPoses) {
+    return makeError(data.source + ": " + std::to_string(n_img) +
+                     " imaging poses with a spot; eq 14 has 10 unknowns (ax, ay, u0, v0, k1, k2, phi and the 3 angles "
+                     "of camera_from_table) and needs at least " + std::to_string(kMinImagingPoses) +
+                     " spots for a determined fit with a residual variance");
+  }
+  if (static_cast<int>(data.inclinometer.size()) < kMinInclinometerPoses) {
+    return makeError(data.source + ": " + std::to_string(data.inclinometer.size()) +
+                     " inclinometer poses; inclinometer_from_table (eq 20) needs at least " +
+                     std::to_string(kMinInclinometerPoses) + " poses whose up directions span two axes");
+  }
+
+  ImagingFit fit;
+  fit.params = initialParameters(data, sensor);
+  fit.use.assign(n_img, true);
+
+  // Determinacy check at the start: a parameter the poses do not constrain is named before anything is solved.
+  {
+    ImagingProblem probe(data.imaging, fit.use, {}, &fit.params);
+    Eigen::MatrixXd j = probe.jacobian();
+    Eigen::VectorXd scale = j.colwise().norm();
+    Eigen::MatrixXd js = j;
+    for (int c = 0; c < js.cols(); ++c) js.col(c) /= std::max(scale(c), 1e-300);
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
+    const Eigen::VectorXd s = svd.singularValues();
+    if (!j.allFinite() || s(s.size() - 1) < kMinReciprocalCondition * s(0) || scale.minCoeff() < 1e-300) {
+      return makeError(data.source + ": " + undeterminedMessage(js, svd));
+    }
+  }
+
+  const double sigma_px = sensor.noise.spot_sigma_px;
+  if (options.robust) {
+    // Stage 1: a Cauchy loss lets gross spot errors pull little while the fit finds the truth of the others.
+    ImagingProblemConfig cauchy;
+    cauchy.loss = ImagingProblemConfig::Loss::kCauchy;
+    cauchy.loss_scale_px = options.robust_scale_sigma * sigma_px;
+    ImagingProblem problem(data.imaging, fit.use, cauchy, &fit.params);
+    fit.report = problem.solve(options.max_iterations);
+    if (!fit.report.usable) return makeError(data.source + ": the robust solve of eq 14 failed: " + fit.report.message);
+    // Stage 2, repeated until the set of accepted spots is stable: reject spots further than reject_sigma σ (σ the
+    // larger of the expected noise and the robust estimate from the median distance: Rayleigh median = 1.1774 σ),
+    // then least squares over the rest so that the covariance is the textbook one.
+    for (int round = 0; round < 4; ++round) {
+      predictAll(data, &fit);
+      std::vector<double> d;
+      for (int i = 0; i < n_img; ++i) {
+        if (fit.predicted_ok[i]) d.push_back((data.imaging[i].uv_px - fit.predicted[i]).norm());
+      }
+      std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+      const double sigma_robust = d.empty() ? sigma_px : d[d.size() / 2] / 1.1774100225154747;
+      const double threshold = options.reject_sigma * std::max(sigma_px, sigma_robust);
+      std::vector<bool> use(n_img);
+      for (int i = 0; i < n_img; ++i) {
+        use[i] = fit.predicted_ok[i] && (data.imaging[i].uv_px - fit.predicted[i]).norm() <= threshold;
+      }
+      if (round > 0 && use == fit.use) break;
+      fit.use = use;
+      ImagingProblem refit(data.imaging, fit.use, {}, &fit.params);
+      fit.report = refit.solve(options.max_iterations);
+      if (!fit.report.usable) return makeError(data.source + ": the solve of eq 14 failed: " + fit.report.message);
+    }
+  } else {
+    ImagingProblem problem(data.imaging, fit.use, {}, &fit.params);
+    fit.report = problem.solve(options.max_iterations);
+    if (!fit.report.usable) return makeError(data.source + ": the solve of eq 14 failed: " + fit.report.message);
+  }
+  fit.used = static_cast<int>(std::count(fit.use.begin(), fit.use.end(), true));
+  if (fit.used < kMinImagingPoses) {
+    return makeError(data.source + ": only " + std::to_string(fit.used) + " of " + std::to_string(n_img) +
+                     " spots agree with the model; eq 14 needs at least " + std::to_string(kMinImagingPoses));
+  }
+  predictAll(data, &fit);
+  double ssr = 0;
+  for (int i = 0; i < n_img; ++i) {
+    if (fit.use[i]) ssr += (data.imaging[i].uv_px - fit.predicted[i]).squaredNorm();
+  }
+  const int dof = 2 * fit.used - kImagingParamCount;
+  fit.sigma_px = std::sqrt(ssr / dof);
+  {
+    ImagingProblem final_problem(data.imaging, fit.use, {}, &fit.params);
+    if (!final_problem.covariance(&fit.covariance)) {
+      return makeError(data.source + ": the covariance of eq 14 is rank deficient: the poses do not determine every "
+                                     "parameter");
+    }
+    fit.covariance *= fit.sigma_px * fit.sigma_px;
+  }
+
+  // Eq 18–20: inclinometer_from_table by orthogonal Procrustes.
+  std::vector<Eigen::Vector3d> up_in_table, up_in_incl;
+  for (const auto& o : data.inclinometer) {
+    up_in_table.push_back(model::upInTable(o.beta_rad, o.gamma_rad));
+    up_in_incl.push_back(o.up_in_inclinometer);
+  }
+  const auto procrustes = model::orthogonalProcrustes(up_in_table, up_in_incl);
+  if (!procrustes.ok()) return makeError(data.source + ": inclinometer poses: " + procrustes.message());
+  const Eigen::Matrix3d incl_from_table = procrustes.value();
+
+  CalibrationSolution out;
+  out.solver = fit.report;
+  out.imaging_covariance = fit.covariance;
+  out.imaging_residual_sigma_px = fit.sigma_px;
+  out.skipped_without_spot = data.imaging_without_spot;
+
+  // Residuals of eq 18 as (η, μ) differences and the covariance of the small rotation about the inclinometer's
+  // axes: each pose constrains the two directions perpendicular to its up vector a, JᵀJ = Σ (I − a aᵀ).
+  double incl_ssr = 0;
+  Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < data.inclinometer.size(); ++i) {
+    const Eigen::Vector3d predicted = incl_from_table * up_in_table[i];
+    const Eigen::Vector3d& measured = up_in_incl[i];
+    InclinometerResidual res;
+    res.row = data.inclinometer[i].row;
+    res.beta_rad = data.inclinometer[i].beta_rad;
+    res.gamma_rad = data.inclinometer[i].gamma_rad;
+    res.residual_rad = {std::asin(measured.x()) - std::asin(predicted.x()),
+                        std::asin(measured.y()) - std::asin(predicted.y())};
+    out.inclinometer_residuals.push_back(res);
+    incl_ssr += (measured - predicted).squaredNorm();
+    info += Eigen::Matrix3d::Identity() - predicted * predicted.transpose();
+  }
+  const int n_incl = static_cast<int>(data.inclinometer.size());
+  const double incl_sigma = std::sqrt(incl_ssr / std::max(1, 2 * n_incl - 3));
+  out.inclinometer_residual_sigma_rad = incl_sigma;
+  out.inclinometer_covariance = incl_sigma * incl_sigma * info.inverse();
+
+  formats::Calibration& cal = out.calibration;
+  cal.sensor_camera = sensor.name;
+  cal.camera = model::CameraIntrinsics::fromArray(fit.params.intrinsics);
+  cal.beam_yaw_rad = fit.params.beam_yaw_rad;
+  cal.beam_pitch_rad = 0;
+  cal.camera_from_table = fit.params.cameraFromTable();
+  cal.inclinometer_from_table = incl_from_table;
+  cal.camera_from_inclinometer = cal.camera_from_table * incl_from_table.transpose();  // eq 21
+
+  formats::CalibrationSigma sigma;
+  const Eigen::VectorXd sd = fit.covariance.diagonal().cwiseSqrt();
+  sigma.ax = sd(kParamAx);
+  sigma.ay = sd(kParamAy);
+  sigma.u0 = sd(kParamU0);
+  sigma.v0 = sd(kParamV0);
+  sigma.k1 = sd(kParamK1);
+  sigma.k2 = sd(kParamK2);
+  sigma.beam_yaw_rad = sd(kParamBeamYaw);
+  sigma.camera_from_table_rad = sd.segment<3>(kParamRx);
+  sigma.inclinometer_from_table_rad = out.inclinometer_covariance.diagonal().cwiseSqrt();
+  cal.sigma = sigma;
+
+  formats::ImagingResiduals imaging;
+  imaging.count = fit.used;
+  const double focal_px = 0.5 * (cal.camera.ax + cal.camera.ay);
+  for (int i = 0; i < n_img; ++i) {
+    ImagingResidual r;
+    r.row = data.imaging[i].row;
+    r.observed_px = data.imaging[i].uv_px;
+    r.predicted_px = fit.predicted[i];
+    r.rejected = !fit.use[i];
+    out.imaging_residuals.push_back(r);
+    if (r.rejected) {
+      const std::string why = fit.predicted_ok[i]
+                                  ? "spot " + fmt(r.residual().norm(), 3) + " px from the model (more than " +
+                                        fmt(options.reject_sigma, 2) + " sigma)"
+                                  : std::string("the model's beam misses the camera");
+      imaging.rejected.push_back({r.row, why});
+    }
+  }
+  imaging.rms_px = std::sqrt(ssr / fit.used);
+  imaging.rms_deg = imaging.rms_px / focal_px * kDegPerRad;
+  cal.imaging = imaging;
+  cal.inclinometer = formats::InclinometerResiduals{n_incl, std::sqrt(incl_ssr / n_incl) * kDegPerRad};
+
+  std::vector<Eigen::Vector3d> poses;
+  for (const auto& o : data.imaging) poses.emplace_back(o.alpha_rad, o.beta_rad, o.gamma_rad);
+  cal.predicted_attitude_sigma_deg =
+      predictedAttitudeSigma(cal, out.imaging_covariance, out.inclinometer_covariance, poses) * kDegPerRad;
+  return out;
+}
+
+Eigen::Vector3d predictedAttitudeSigma(const formats::Calibration& cal, const ImagingCovariance& imaging_cov,
+                                       const Eigen::Matrix3d& inclinometer_cov,
+                                       const std::vector<Eigen::Vector3d>& poses_rad) {
+  // Joint parameter vector: the 10 of eq 14 then the 3 of eq 20 (independent data, so block-diagonal).
+  constexpr int kN = kImagingParamCount + 3;
+  Eigen::Matrix<double, kN, kN> cov = Eigen::Matrix<double, kN, kN>::Zero();
+  cov.topLeftCorner<kImagingParamCount, kImagingParamCount>() = imaging_cov;
+  cov.bottomRightCorner<3, 3>() = inclinometer_cov;
+
+  auto modelAt = [&](const Eigen::Matrix<double, kN, 1>& dp, model::CameraIntrinsics* camera, Eigen::Matrix3d* c_t,
+                     Eigen::Matrix3d* c_i) {
+    auto a = cal.camera.toArray();
+    for (int i = 0; i < model::kCameraParamCount; ++i) a[i] += dp(i);
+    *camera = model::CameraIntrinsics::fromArray(a.data());
+    *c_t = model::expRotation(dp.segment<3>(kParamRx)) * cal.camera_from_table;
+    const Eigen::Matrix3d i_t = model::expRotation(dp.tail<3>()) * cal.inclinometer_from_table;
+    *c_i = *c_t * i_t.transpose();
+  };
+
+  std::vector<Eigen::Vector3d> use = poses_rad;
+  if (use.empty()) use.emplace_back(0, 0, 0);
+  Eigen::Vector3d sum_var = Eigen::Vector3d::Zero();
+  int counted = 0;
+  for (const auto& pose : use) {
+    // Noise-free readings of the calibrated model at this pose (station frame = table base, δφ = δψ = 0).
+    const Eigen::Matrix3d t_b = model::tableFromBase(pose.x(), pose.y(), pose.z());
+    const Eigen::Vector3d beam_in_base = model::referenceBeamInBase(cal.beam_yaw_rad, cal.beam_pitch_rad, 0, 0);
+    const auto uv = model::project(cal.camera, cal.camera_from_table * t_b * beam_in_base);
+    if (!uv) continue;
+    const Eigen::Vector3d up_in_incl = cal.inclinometer_from_table * t_b * Eigen::Vector3d::UnitZ();
+    model::FusionInput in;
+    in.u_px = uv->x();
+    in.v_px = uv->y();
+    in.eta_rad = std::asin(up_in_incl.x());
+    in.mu_rad = std::asin(up_in_incl.y());
+    in.v_rad = std::acos(std::clamp(beam_in_base.z(), -1.0, 1.0));
+    in.hz_rad = std::atan2(beam_in_base.y(), beam_in_base.x());
+    auto ypr = [&](const Eigen::Matrix<double, kN, 1>& dp, Eigen::Vector3d* out) {
+      model::SensorModel m;
+      modelAt(dp, &m.camera, &m.camera_from_table, &m.camera_from_inclinometer);
+      m.sigma_beam_rad = 1e-4;
+      m.sigma_up_rad = 4.4e-5;
+      model::Attitude att;
+      model::fuse(m, in, &att);
+      if (!att.ok()) return false;
+      *out = {att.ypr.yaw_rad, att.ypr.pitch_rad, att.ypr.roll_rad};
+      return true;
+    };
+    Eigen::Matrix<double, 3, kN> j;
+    bool ok = true;
+    for (int k = 0; k < kN && ok; ++k) {
+      const double h = std::max(1e-7, 1e-3 * std::sqrt(std::max(cov(k, k), 0.0)));
+      Eigen::Matrix<double, kN, 1> dp = Eigen::Matrix<double, kN, 1>::Zero();
+      Eigen::Vector3d plus, minus;
+      dp(k) = h;
+      ok = ypr(dp, &plus);
+      dp(k) = -h;
+      ok = ok && ypr(dp, &minus);
+      if (ok) {
+        Eigen::Vector3d d = plus - minus;
+        for (int a = 0; a < 3; ++a) d(a) = model::wrapAngle(d(a));
+        j.col(k) = d / (2 * h);
+      }
+    }
+    if (!ok) continue;
+    sum_var += (j * cov * j.transpose()).diagonal();
+    ++counted;
+  }
+  if (counted == 0) return Eigen::Vector3d::Constant(std::nan(""));
+  return (sum_var / counted).cwiseSqrt();
+}
+
+}  // namespace tsattitude::calib
