@@ -330,7 +330,8 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
   imaging.rms_px = std::sqrt(ssr / fit.used);
   imaging.rms_deg = imaging.rms_px / focal_px * kDegPerRad;
   cal.imaging = imaging;
-  cal.inclinometer = formats::InclinometerResiduals{n_incl, std::sqrt(incl_ssr / n_incl) * kDegPerRad};
+  // Per axis (η, μ), as formats::sensorModel reads it for the fusion's σ of the up direction.
+  cal.inclinometer = formats::InclinometerResiduals{n_incl, std::sqrt(incl_ssr / (2.0 * n_incl)) * kDegPerRad};
 
   std::vector<Eigen::Vector3d> poses;
   for (const auto& o : data.imaging) poses.emplace_back(o.alpha_rad, o.beta_rad, o.gamma_rad);
@@ -381,6 +382,8 @@ Eigen::Vector3d predictedAttitudeSigma(const formats::Calibration& cal, const Im
       modelAt(dp, &m.camera, &m.camera_from_table, &m.camera_from_inclinometer);
       m.sigma_beam_rad = 1e-4;
       m.sigma_up_rad = 4.4e-5;
+      m.weight_beam = 1 / (m.sigma_beam_rad * m.sigma_beam_rad);
+      m.weight_up = 1 / (m.sigma_up_rad * m.sigma_up_rad);
       model::Attitude att;
       model::fuse(m, in, &att);
       if (!att.ok()) return false;

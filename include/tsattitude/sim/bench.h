@@ -50,8 +50,8 @@ struct BenchPose {
 
 // The calibration poses of a named plan, in the order a bench drives them (serpentine, so that consecutive poses are
 // one step apart): reference first, then imaging, then inclinometer poses. "paper": α −15..15 × β −12..12 in 2°
-// steps (208), β × γ −10..10 in 5° steps (25). "roll": the paper's imaging grid with the roll axis stepping
-// through −10, 0, 10° along each row, same inclinometer grid. Empty for an unknown name.
+// steps (208), β × γ −10..10 in 5° steps (25). "roll": the paper's imaging grid with the roll axis at −10° and +10°
+// on alternate rows, same inclinometer grid. Empty for an unknown name.
 std::vector<BenchPose> benchPlan(const std::string& name);
 
 struct BenchConfig {

@@ -47,7 +47,7 @@ std::vector<BenchPose> benchPlan(const std::string& name) {
     for (int k = 0; k < 16; ++k) {
       // Serpentine: every other row runs back, so the horizontal axis never slews across the grid.
       const int alpha = row % 2 == 0 ? -15 + 2 * k : 15 - 2 * k;
-      const double gamma = name == "roll" ? 10.0 * ((k % 3) - 1) : 0.0;
+      const double gamma = name == "roll" ? (row % 2 == 0 ? -10.0 : 10.0) : 0.0;
       poses.push_back({formats::Step::kImaging, double(alpha), double(beta), gamma});
     }
   }
