@@ -64,11 +64,13 @@ int runSolve(const SolveArgs& a) {
     auto v = calib::verifyCalibration(solution->calibration, *vobs);
     if (!v) return fail(v.message());
     report.verification = *v;
-    formats::Calibration ideal;
+    // The paper's figure 8: Table 1's ideal values (intrinsics, camera_from_inclinometer); the body frame stays the
+    // calibrated camera_from_table, without which the deviations would only show the mounting.
+    formats::Calibration ideal = solution->calibration;
     ideal.camera = sensor->idealCamera();
-    ideal.camera_from_table = sensor->camera_from_table;
     ideal.camera_from_inclinometer = sensor->camera_from_inclinometer;
-    ideal.inclinometer_from_table = sensor->inclinometerFromTable();
+    ideal.imaging.reset();
+    ideal.inclinometer.reset();
     auto vi = calib::verifyCalibration(ideal, *vobs);
     if (vi) report.verification_ideal = *vi;
     report.verification_source = a.verification;

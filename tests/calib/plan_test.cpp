@@ -1,0 +1,81 @@
+// Plans: the poses the bench drives, their travel, and the predicted σ, which must agree with what a solve of a
+// simulated bench of that plan reports.
+#include <gtest/gtest.h>
+
+#include "tsattitude/calib/calibrate.h"
+#include "tsattitude/calib/plan.h"
+#include "tsattitude/sim/bench.h"
+
+namespace tsattitude::calib {
+namespace {
+
+TEST(CalibPlan, TheSimulatedBenchDrivesThePlansPoses) {
+  for (const std::string name : {"paper", "roll"}) {
+    const auto plan = calibrationPlan(name);
+    const auto bench = sim::benchPlan(name);
+    ASSERT_EQ(plan.size(), bench.size()) << name;
+    for (size_t i = 0; i < plan.size(); ++i) {
+      EXPECT_EQ(plan[i].step, bench[i].step);
+      EXPECT_EQ(plan[i].alpha_deg, bench[i].alpha_deg);
+      EXPECT_EQ(plan[i].beta_deg, bench[i].beta_deg);
+      EXPECT_EQ(plan[i].gamma_deg, bench[i].gamma_deg);
+    }
+  }
+  EXPECT_TRUE(calibrationPlan("zigzag").empty());
+}
+
+TEST(CalibPlan, PaperPlanIsThePapersGridInAShortOrder) {
+  auto p = predictPlan("paper", SensorDescription::paper());
+  ASSERT_TRUE(p.ok()) << p.message();
+  EXPECT_EQ(p->poses.front().step, formats::Step::kReference);
+  EXPECT_EQ(p->imaging_poses, 208);
+  EXPECT_EQ(p->inclinometer_poses, 25);
+  // Consecutive imaging poses are one grid step apart (2°) except at the row turns (also 2°): 207 moves of 2°.
+  EXPECT_LT(p->travel_deg, 0.7 * p->raster_travel_deg);
+  for (size_t i = 2; i < p->poses.size(); ++i) {
+    if (p->poses[i].step != p->poses[i - 1].step) continue;
+    const double step = std::max(std::abs(p->poses[i].alpha_deg - p->poses[i - 1].alpha_deg),
+                                 std::abs(p->poses[i].beta_deg - p->poses[i - 1].beta_deg));
+    EXPECT_LE(step, 5.0) << i;
+  }
+}
+
+// The prediction (Jacobian at the nominal model, σ_spot from the sensor file) agrees with the covariance of a real
+// solve of a simulated bench to within the difference between nominal and true model (≈ 15 % here: the true k1 and
+// the spots lost off the sensor's edge change the information a little).
+TEST(CalibPlan, PredictionAgreesWithASolve) {
+  auto p = predictPlan("paper", SensorDescription::paper());
+  ASSERT_TRUE(p.ok());
+  sim::BenchConfig config;
+  config.seed = 11;
+  auto rec = sim::simulateBench(config);
+  ASSERT_TRUE(rec.ok()) << rec.message();
+  auto data = prepareBenchData(rec->observations, SensorDescription::paper());
+  ASSERT_TRUE(data.ok()) << data.message();
+  auto sol = calibrate(*data, SensorDescription::paper());
+  ASSERT_TRUE(sol.ok()) << sol.message();
+  for (int i = 0; i < kImagingParamCount; ++i) {
+    const double solved = std::sqrt(sol->imaging_covariance(i, i));
+    EXPECT_NEAR(p->imaging_sigma(i) / solved, 1.0, 0.25) << imagingParamName(i);
+  }
+  const Eigen::Vector3d si = sol->calibration.sigma->inclinometer_from_table_rad;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(p->inclinometer_from_table_sigma_rad(i) / si(i), 1.0, 0.35);
+}
+
+// The roll plan pins φ about 9× better than the paper's grid.
+TEST(CalibPlan, RollPlanPinsBeamYaw) {
+  auto paper = predictPlan("paper", SensorDescription::paper());
+  auto roll = predictPlan("roll", SensorDescription::paper());
+  ASSERT_TRUE(paper.ok());
+  ASSERT_TRUE(roll.ok());
+  const double gain = paper->imaging_sigma(kParamBeamYaw) / roll->imaging_sigma(kParamBeamYaw);
+  std::printf("phi sigma: paper %.3g rad, roll %.3g rad (%.1fx)\n", paper->imaging_sigma(kParamBeamYaw),
+              roll->imaging_sigma(kParamBeamYaw), gain);
+  EXPECT_GT(gain, 8.0);
+  EXPECT_LT(gain, 11.0);
+  // It costs travel only one roll move a row.
+  EXPECT_LT(roll->travel_deg, 1.5 * paper->travel_deg);
+}
+
+}  // namespace
+}  // namespace tsattitude::calib
