@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 #include "imaging_problem.h"
@@ -193,6 +194,8 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
   }
 
   const double sigma_px = sensor.noise.spot_sigma_px;
+  // The least-squares problem over the accepted spots; its covariance is the one reported.
+  std::unique_ptr<ImagingProblem> final_problem;
   if (options.robust) {
     // Stage 1: a Cauchy loss lets gross spot errors pull little while the fit finds the truth of the others.
     ImagingProblemConfig cauchy;
@@ -217,15 +220,15 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
       for (int i = 0; i < n_img; ++i) {
         use[i] = fit.predicted_ok[i] && (data.imaging[i].uv_px - fit.predicted[i]).norm() <= threshold;
       }
-      if (round > 0 && use == fit.use) break;
+      if (final_problem && use == fit.use) break;
       fit.use = use;
-      ImagingProblem refit(data.imaging, fit.use, {}, &fit.params);
-      fit.report = refit.solve(options.max_iterations);
+      final_problem = std::make_unique<ImagingProblem>(data.imaging, fit.use, ImagingProblemConfig{}, &fit.params);
+      fit.report = final_problem->solve(options.max_iterations);
       if (!fit.report.usable) return makeError(data.source + ": the solve of eq 14 failed: " + fit.report.message);
     }
   } else {
-    ImagingProblem problem(data.imaging, fit.use, {}, &fit.params);
-    fit.report = problem.solve(options.max_iterations);
+    final_problem = std::make_unique<ImagingProblem>(data.imaging, fit.use, ImagingProblemConfig{}, &fit.params);
+    fit.report = final_problem->solve(options.max_iterations);
     if (!fit.report.usable) return makeError(data.source + ": the solve of eq 14 failed: " + fit.report.message);
   }
   fit.used = static_cast<int>(std::count(fit.use.begin(), fit.use.end(), true));
@@ -241,8 +244,7 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
   const int dof = 2 * fit.used - kImagingParamCount;
   fit.sigma_px = std::sqrt(ssr / dof);
   {
-    ImagingProblem final_problem(data.imaging, fit.use, {}, &fit.params);
-    if (!final_problem.covariance(&fit.covariance)) {
+    if (!final_problem->covariance(&fit.covariance)) {
       return makeError(data.source + ": the covariance of eq 14 is rank deficient: the poses do not determine every "
                                      "parameter");
     }
@@ -333,8 +335,11 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
   // Per axis (η, μ), as formats::sensorModel reads it for the fusion's σ of the up direction.
   cal.inclinometer = formats::InclinometerResiduals{n_incl, std::sqrt(incl_ssr / (2.0 * n_incl)) * kDegPerRad};
 
+  // Every fourth imaging pose is plenty for an rms over the field of view (the σ varies smoothly over it).
   std::vector<Eigen::Vector3d> poses;
-  for (const auto& o : data.imaging) poses.emplace_back(o.alpha_rad, o.beta_rad, o.gamma_rad);
+  for (size_t i = 0; i < data.imaging.size(); i += 4) {
+    poses.emplace_back(data.imaging[i].alpha_rad, data.imaging[i].beta_rad, data.imaging[i].gamma_rad);
+  }
   cal.predicted_attitude_sigma_deg =
       predictedAttitudeSigma(cal, out.imaging_covariance, out.inclinometer_covariance, poses) * kDegPerRad;
   return out;

@@ -28,7 +28,12 @@ class SpotResidual {
   bool operator()(const T* intrinsics, const T* beam_yaw_rad, const T* camera_from_table_q, T* residual) const {
     const Eigen::Matrix<T, 3, 1> beam_in_base =
         model::referenceBeamInBase(beam_yaw_rad[0], T(beam_pitch_rad_), dphi_rad_, dpsi_rad_);
-    const Eigen::Matrix<T, 3, 1> beam_in_table = table_from_base_.cast<T>() * beam_in_base;
+    // table_from_base is data: scalar × jet products, not jet × jet.
+    Eigen::Matrix<T, 3, 1> beam_in_table;
+    for (int i = 0; i < 3; ++i) {
+      beam_in_table[i] = table_from_base_(i, 0) * beam_in_base[0] + table_from_base_(i, 1) * beam_in_base[1] +
+                         table_from_base_(i, 2) * beam_in_base[2];
+    }
     const Eigen::Map<const Eigen::Quaternion<T>> camera_from_table(camera_from_table_q);
     const Eigen::Matrix<T, 3, 1> beam_in_camera = camera_from_table * beam_in_table;
     T uv[2];

@@ -39,7 +39,7 @@ SolverReport ImagingProblem::solve(int max_iterations) {
   ceres::Solver::Options options;
   options.minimizer_type = ceres::TRUST_REGION;
   options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  options.linear_solver_type = ceres::DENSE_QR;
+  options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 10 unknowns: the normal equations are tiny
   options.max_num_iterations = max_iterations;
   options.function_tolerance = 1e-12;
   options.parameter_tolerance = 1e-12;

@@ -1,0 +1,1 @@
+tsattitude_add_test(sim_bench_test SOURCES bench_test.cpp DEPS tsattitude::sim_bench tsattitude::formats tsattitude::model)
