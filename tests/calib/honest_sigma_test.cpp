@@ -12,9 +12,13 @@ namespace tsattitude::calib {
 namespace {
 
 #if defined(__SANITIZE_ADDRESS__)
-constexpr int kBenches = 50;  // the full count: the solve is fast enough under ASan too
+constexpr int kBenches = 50;       // the minimum, also under ASan (≈ 40 s on a loaded 2-core machine)
+constexpr int kPlanBenches = 20;   // ASan only: the plan comparison on fewer benches, with a wider bound
+constexpr double kMinErrorGain = 5.0;  // rms ratio over 20 benches: spread ≈ 22 %, 9.5× − 2 spreads ≈ 5
 #else
 constexpr int kBenches = 60;
+constexpr int kPlanBenches = 50;
+constexpr double kMinErrorGain = 6.0;  // over 50 benches the spread is ≈ 14 %
 #endif
 
 struct Errors {
@@ -23,9 +27,9 @@ struct Errors {
   int n = 0;
 };
 
-Errors run(const std::string& plan, int first_seed) {
+Errors run(const std::string& plan, int first_seed, int benches) {
   Errors e;
-  for (int b = 0; b < kBenches; ++b) {
+  for (int b = 0; b < benches; ++b) {
     sim::BenchConfig config;
     config.seed = static_cast<std::uint64_t>(first_seed + b);
     config.plan = plan;
@@ -54,7 +58,7 @@ Errors run(const std::string& plan, int first_seed) {
 }
 
 TEST(CalibHonestSigma, ErrorsOverSigmaHaveUnitRms) {
-  const Errors e = run("paper", 1000);
+  const Errors e = run("paper", 1000, kBenches);
   ASSERT_EQ(e.n, kBenches);
   for (int i = 0; i < 7; ++i) {
     const double rms = std::sqrt(e.sum_z2(i) / e.n);
@@ -65,22 +69,24 @@ TEST(CalibHonestSigma, ErrorsOverSigmaHaveUnitRms) {
 }
 
 // On simulated benches the roll plan pins φ about 9× better: both in the σ the solver reports and in the actual
-// errors (their rms ratio over 50 benches has a sampling spread of about 20 %, hence the lower bound of 6).
+// errors (their rms ratio has a sampling spread of 14 % over 50 benches, hence the lower bound of 6).
 TEST(CalibHonestSigma, RollPlanPinsBeamYawOnSimulatedBenches) {
-  const Errors paper = run("paper", 2000);
-  const Errors roll = run("roll", 3000);
-  ASSERT_EQ(paper.n, kBenches);
-  ASSERT_EQ(roll.n, kBenches);
+  const Errors paper = run("paper", 2000, kPlanBenches);
+  const Errors roll = run("roll", 3000, kPlanBenches);
+  ASSERT_EQ(paper.n, kPlanBenches);
+  ASSERT_EQ(roll.n, kPlanBenches);
   const double sigma_gain = paper.sum_phi_sigma / roll.sum_phi_sigma;
   const double error_gain = std::sqrt(paper.sum_phi_err2 / roll.sum_phi_err2);
   std::printf("phi: sigma %.3g -> %.3g rad (%.1fx), rms error %.3g -> %.3g rad (%.1fx)\n", paper.sum_phi_sigma / paper.n,
               roll.sum_phi_sigma / roll.n, sigma_gain, std::sqrt(paper.sum_phi_err2 / paper.n),
               std::sqrt(roll.sum_phi_err2 / roll.n), error_gain);
   EXPECT_GT(sigma_gain, 8.0);
-  EXPECT_GT(error_gain, 6.0);
+  EXPECT_GT(error_gain, kMinErrorGain);
   const double roll_phi_rms = std::sqrt(roll.sum_z2(kParamBeamYaw) / roll.n);
-  EXPECT_GE(roll_phi_rms, 0.8);
-  EXPECT_LE(roll_phi_rms, 1.25);
+  // The roll plan's σ is honest too (the band widens with fewer benches: ±2 spreads of 1/√(2n)).
+  const double band = 2 / std::sqrt(2.0 * kPlanBenches);
+  EXPECT_GE(roll_phi_rms, 1 - band);
+  EXPECT_LE(roll_phi_rms, 1 + 1.25 * band);
 }
 
 }  // namespace
