@@ -1,0 +1,69 @@
+# tsattituded configuration (docs/daemon.md). Every field but `calibration` has a default; unknown fields are
+# errors, so a typo cannot be silently ignored. Relative paths are relative to this file's folder.
+
+# The calibration result (tsattitude-calibration/1, docs/formats.md). SIGHUP re-reads it; a bad file keeps the
+# model in use and the reason goes to the log and to `status`.
+calibration: /etc/tsattitude/calibration.yaml
+
+# Where the samples come from: "devices" (the instruments below) or "synthetic" (the built-in virtual sensor:
+# a known true pose moving slowly, for self-tests and benchmarks).
+source: devices
+
+devices:
+  total_station: {port: /dev/ttyUSB0, protocol: geocom, baud: 19200}      # Leica GeoCOM, ATR locked on the prism
+  inclinometer: {port: /dev/ttyUSB1, protocol: jewell-ascii, baud: 9600}  # jewell-ascii | bcd68 | nivel
+  camera: {source: "aravis:TS-attitude-camera"}   # aravis:NAME | v4l2:/dev/video0 | replay:DIR
+
+# Only with source: synthetic.
+synthetic:
+  frame_rate_hz: 100
+  inclinometer_rate_hz: 50
+  total_station_rate_hz: 50
+  frame_latency_ms: 25             # exposure → delivery, like a real camera's transfer
+  seed: 1
+  prism_nenh_m: [100.0, 50.0, 1.5] # the prism's mean position in the station's (N, E, H) system
+  attitude_offset_deg: [1.0, -0.5, 2.0]  # yaw, pitch, roll away from facing along the beam
+  motion_amplitude_deg: 0.05
+  motion_amplitude_m: 0.002
+  motion_period_s: 60
+
+# The instruments' 1σ: the fusion's direction σ when the calibration has no residuals of its own, the position's
+# σ, and the synthetic source's noise.
+noise:
+  spot_sigma_px: 0.163
+  inclinometer_sigma_deg: 0.0025
+  inclinometer_range_deg: 15
+  station_angle_sigma_arcsec: 1
+  distance_sigma_mm: 1
+  distance_sigma_ppm: 1.5
+
+alignment:
+  max_sample_age_ms: 100   # a sample farther than this from the frame's time makes the pose stale and invalid
+  frame_queue: 8           # frames waiting for the event loop; beyond it the oldest is dropped (counted)
+
+# The total station's set-up in the site's (North, East, Height) grid.
+station:
+  north_m: 0.0
+  east_m: 0.0
+  height_m: 0.0
+  instrument_height_m: 0.0
+  hz_zero_azimuth_deg: 0.0   # grid azimuth of the instrument's Hz = 0 (its orientation)
+
+# Optional: a machine frame on the body (the TBM's), by its mounting rotation and a lever arm.
+# machine:
+#   mounting_ypr_deg: [0.0, 0.0, 0.0]      # machine_from_body as eq-10 yaw, pitch, roll
+#   lever_arm_in_body_m: [0.0, 0.0, 0.0]   # from the prism centre to the machine point, body axes
+
+server:
+  bind: 127.0.0.1
+  port: 7400
+  max_clients: 16
+  history: 1000            # poses kept for `history`
+  client_buffer_kib: 1024  # a client whose unsent output exceeds this is dropped
+
+gpsd:
+  enabled: false
+  bind: 127.0.0.1
+  port: 7401
+  max_clients: 8
+  rate_hz: 10              # ATT reports per second per client, at most

@@ -1,0 +1,35 @@
+// Daemon: tsattituded's objects wired in order (docs/daemon.md): the configuration and calibration (validated
+// before anything starts), the pipeline, the frame queue from the camera thread, the event loop with its signal
+// handling (SIGTERM/SIGINT stop cleanly; SIGHUP reloads the calibration atomically: a bad file keeps the old
+// model and says why), the query protocol server, the gpsd-compatible server, systemd notification (READY,
+// STATUS, WATCHDOG at half of WATCHDOG_USEC) and the input source (synthetic now; the devices once their drivers
+// are built in). One thread runs the loop; the synthetic camera runs in its own thread and only pushes frames.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "tsattitude/base/result.h"
+#include "tsattitude/formats/daemon_config.h"
+
+namespace tsattitude::daemon {
+
+struct DaemonOptions {
+  std::string port_file;  // if set: {"protocol": P, "gpsd": G} written once the ports are bound (for tests)
+};
+
+class Daemon {
+ public:
+  Daemon();
+  ~Daemon();
+  // Loads the calibration, builds everything, binds the ports. One clear message on failure.
+  Status init(const formats::DaemonConfig& config, const DaemonOptions& options);
+  // Runs until SIGTERM or SIGINT; returns the exit code.
+  int run();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tsattitude::daemon

@@ -1,0 +1,49 @@
+// What the daemon's pipeline consumes, one type per source: a spot per camera frame, an inclinometer sample, a
+// total-station sample, and each device's health. The real drivers (devices/, camera/ + spot/) and the
+// synthetic source feed these through thin adapters. Every sample carries its host monotonic timestamp
+// (CLOCK_MONOTONIC ns: for a frame, the exposure; for a serial reading, its arrival), its source and its error
+// count. Value types, trivially copyable (no allocation when a frame crosses the queue). Radians, pixels, metres.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "tsattitude/base/clock.h"
+
+namespace tsattitude::daemon {
+
+struct SpotSample {
+  std::uint64_t frame_seq = 0;
+  MonoNs t_ns = 0;          // exposure time, host monotonic
+  MonoNs delivered_ns = 0;  // when the camera thread handed it over (for frame-to-pose latency)
+  double u_px = 0, v_px = 0;
+  double sigma_u_px = 0, sigma_v_px = 0;
+  bool valid = false;
+  const char* reason = "";  // why not valid; a string with static lifetime
+};
+
+struct InclinometerSample {
+  MonoNs t_ns = 0;
+  double eta_rad = 0, mu_rad = 0;
+  const char* source = "";  // e.g. "jewell-ascii:/dev/ttyUSB1", "synthetic"; static lifetime
+  std::uint32_t error_count = 0;  // the driver's parse/transport errors so far
+};
+
+struct StationSample {
+  MonoNs t_ns = 0;
+  double hz_rad = 0, v_rad = 0, slope_distance_m = 0;
+  bool locked = false;  // ATR lock on the prism; an unlocked sample is not used
+  const char* source = "";
+  std::uint32_t error_count = 0;
+};
+
+enum class DeviceState { kNotConnected, kNoData, kOutOfRange, kDeviceError, kGood };
+const char* toString(DeviceState state);
+
+struct DeviceHealth {
+  DeviceState state = DeviceState::kNotConnected;
+  int error_code = 0;  // the device's own code with kDeviceError (e.g. a GeoCOM return code)
+  std::string reason;  // for people: "port /dev/ttyUSB0: no such file", "no reply for 2.0 s", …
+};
+
+}  // namespace tsattitude::daemon

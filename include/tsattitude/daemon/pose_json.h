@@ -1,0 +1,22 @@
+// The wire forms of a pose (docs/protocol.md): the JSON object of the TCP query protocol and the gpsd ATT report
+// (docs/devices.md B §4: compact, "class":"ATT" first, CR LF). Pure functions, thread-safe.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+
+#include "tsattitude/daemon/pipeline.h"
+
+namespace tsattitude::daemon {
+
+// ISO 8601 UTC with `digits` fractional digits (3 for gpsd, 6 for the protocol): "2026-12-14T22:40:00.123456Z".
+std::string isoUtc(std::int64_t utc_ns, int digits);
+
+nlohmann::json poseToJson(const Pose& pose);
+
+// One gpsd ATT line (with CR LF) for a valid pose; device names the sensor.
+std::string gpsdAtt(const Pose& pose, const std::string& device);
+
+}  // namespace tsattitude::daemon

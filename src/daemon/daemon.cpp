@@ -1,0 +1,631 @@
+#include "tsattitude/daemon/daemon.h"
+
+#include <sys/epoll.h>
+#include <sys/resource.h>
+#include <systemd/sd-daemon.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cctype>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tsattitude/base/file.h"
+#include "tsattitude/base/log.h"
+#include "tsattitude/daemon/event_loop.h"
+#include "tsattitude/daemon/frame_queue.h"
+#include "tsattitude/daemon/pipeline.h"
+#include "tsattitude/daemon/pose_json.h"
+#include "tsattitude/daemon/synthetic.h"
+#include "tsattitude/daemon/tcp_server.h"
+#include "tsattitude/formats/calibration.h"
+#include "tsattitude/model/rotation.h"
+
+#ifndef TSATTITUDE_VERSION
+#define TSATTITUDE_VERSION "0.0.0"
+#endif
+
+namespace tsattitude::daemon {
+
+namespace {
+
+constexpr double kDegToRad = 0.017453292519943295;
+constexpr const char* kLog = "tsattituded";
+constexpr int kProtocolVersion = 1;
+// How often STATUS= goes to systemd and the frame rate is re-estimated: often enough for `systemctl status`
+// to look alive, rare enough to cost nothing.
+constexpr MonoNs kStatusPeriodNs = 1'000'000'000;
+constexpr size_t kLatencyWindow = 1024;
+
+std::string fnv1a64(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "fnv1a64:%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+formats::InstrumentNoise instrumentNoise(const formats::NoiseConfig& n) {
+  formats::InstrumentNoise i;
+  i.spot_sigma_px = n.spot_sigma_px;
+  i.station_sigma_rad = n.station_angle_sigma_arcsec * kDegToRad / 3600;
+  i.inclinometer_sigma_rad = n.inclinometer_sigma_deg * kDegToRad;
+  i.inclinometer_range_rad = n.inclinometer_range_deg * kDegToRad;
+  return i;
+}
+
+std::string line(const nlohmann::json& j) { return j.dump() + "\n"; }
+std::string errorLine(const std::string& message) { return line({{"type", "error"}, {"error", message}}); }
+
+struct LoadedCalibration {
+  formats::Calibration calibration;
+  std::string id;
+  std::int64_t loaded_utc_ns = 0;
+  model::SensorModel model;
+  Eigen::Vector3d predicted_sigma_deg = Eigen::Vector3d::Zero();
+};
+
+Result<LoadedCalibration> loadCalibration(const std::string& path, const formats::NoiseConfig& noise) {
+  auto text = readFile(path);
+  if (!text) return makeError("calibration: " + text.message());
+  auto c = formats::parseCalibration(*text, path);
+  if (!c) return makeError("calibration: " + c.message());
+  LoadedCalibration l;
+  l.calibration = std::move(*c);
+  l.id = fnv1a64(*text);
+  l.loaded_utc_ns = wallNowNs();
+  l.model = formats::sensorModel(l.calibration, instrumentNoise(noise));
+  if (l.calibration.predicted_attitude_sigma_deg) l.predicted_sigma_deg = *l.calibration.predicted_attitude_sigma_deg;
+  return l;
+}
+
+struct DeviceRecord {
+  DeviceHealth health;
+  std::string source;
+  MonoNs last_sample_ns = -1;
+  std::uint64_t samples = 0;
+  std::uint32_t errors = 0;
+};
+
+}  // namespace
+
+struct Daemon::Impl {
+  formats::DaemonConfig config;
+  DaemonOptions options;
+  LoadedCalibration cal;
+  nlohmann::json last_reload = nullptr;
+  std::optional<Pipeline> pipeline;
+  std::optional<FrameQueue> queue;
+  EventLoop loop;
+  std::optional<TcpServer> server;
+  std::optional<TcpServer> gpsd;
+  std::string gpsd_device;
+
+  struct Subscriber {
+    bool active = false;
+    MonoNs min_interval_ns = 0;
+    MonoNs last_sent_ns = 0;
+  };
+  std::map<ClientId, Subscriber> subscribers;
+  struct GpsdClient {
+    bool watching = false;
+    MonoNs last_sent_ns = 0;
+  };
+  std::map<ClientId, GpsdClient> gpsd_clients;
+  std::string latest_pose_line = line({{"type", "pose"}, {"pose", nullptr}});
+
+  DeviceRecord camera, inclinometer, station;
+  std::uint64_t frames = 0, valid_poses = 0;
+  double frame_rate_hz = 0;
+  std::uint64_t rate_frames_prev = 0;
+  MonoNs rate_t_prev = 0;
+  MonoNs start_ns = 0;
+  std::array<MonoNs, kLatencyWindow> latencies{};
+  size_t latency_count = 0;
+
+  std::optional<SyntheticSensor> synthetic;
+  std::thread camera_thread;
+  std::atomic<bool> stop_camera{false};
+  std::mt19937_64 inclinometer_rng, station_rng;
+  int exit_code = 0;
+
+  Status init();
+  void onSignal(int signo);
+  void reloadCalibration();
+  void onFrames();
+  void publish(const Pose& pose);
+  void onProtocolLine(ClientId id, std::string_view text);
+  void onGpsdLine(ClientId id, std::string_view text);
+  nlohmann::json status() const;
+  nlohmann::json deviceJson(const DeviceRecord& d, MonoNs now) const;
+  std::string gpsdVersion() const;
+  std::string gpsdDevices() const;
+  void statusTick();
+  void startSynthetic();
+  void cameraThread(SyntheticSensor sensor, double rate_hz, double latency_ms, std::uint64_t seed);
+};
+
+Daemon::Daemon() : impl_(std::make_unique<Impl>()) {}
+
+Daemon::~Daemon() {
+  impl_->stop_camera = true;
+  if (impl_->camera_thread.joinable()) impl_->camera_thread.join();
+}
+
+Status Daemon::init(const formats::DaemonConfig& config, const DaemonOptions& options) {
+  impl_->config = config;
+  impl_->options = options;
+  return impl_->init();
+}
+
+int Daemon::run() {
+  Impl& d = *impl_;
+  if (d.config.source == "synthetic") d.startSynthetic();
+  const std::string ready = "READY=1\nSTATUS=serving on " + d.config.server.bind + ":" +
+                            std::to_string(d.server->port());
+  sd_notify(0, ready.c_str());
+  d.loop.run();
+  sd_notify(0, "STOPPING=1");
+  d.stop_camera = true;
+  if (d.camera_thread.joinable()) d.camera_thread.join();
+  log::notice(kLog, "stopped");
+  return d.exit_code;
+}
+
+Status Daemon::Impl::init() {
+  start_ns = monotonicNowNs();
+  auto loaded = loadCalibration(config.calibration, config.noise);
+  if (!loaded) return makeError(loaded.message());
+  cal = std::move(*loaded);
+  log::notice(kLog, "calibration " + config.calibration + " (" + cal.id + ", created " + cal.calibration.created + ")");
+
+  PipelineSettings ps;
+  ps.max_sample_age_ns = static_cast<MonoNs>(config.max_sample_age_ms * 1e6);
+  ps.station_nenh_m = Eigen::Vector3d(config.station.north_m, config.station.east_m, config.station.height_m);
+  ps.instrument_height_m = config.station.instrument_height_m;
+  ps.hz_zero_azimuth_rad = config.station.hz_zero_azimuth_deg * kDegToRad;
+  ps.station_angle_sigma_rad = config.noise.station_angle_sigma_arcsec * kDegToRad / 3600;
+  ps.distance_sigma_m = config.noise.distance_sigma_mm * 1e-3;
+  ps.distance_sigma_ppm = config.noise.distance_sigma_ppm;
+  ps.inclinometer_sigma_rad = config.noise.inclinometer_sigma_deg * kDegToRad;
+  if (config.machine) {
+    const Eigen::Vector3d m = config.machine->mounting_ypr_deg * kDegToRad;
+    ps.machine_from_body = model::tableFromBase(m[0], m[1], m[2]);
+    ps.lever_arm_in_body_m = config.machine->lever_arm_in_body_m;
+  }
+  ps.history = static_cast<size_t>(config.server.history);
+  pipeline.emplace(ps, cal.model, cal.predicted_sigma_deg);
+  queue.emplace(config.frame_queue);
+
+  Status s = loop.init({SIGTERM, SIGINT, SIGHUP}, [this](int signo) { onSignal(signo); });
+  if (!s) return s;
+  std::signal(SIGPIPE, SIG_IGN);
+  s = loop.addFd(queue->fd(), EPOLLIN, [this](std::uint32_t) { onFrames(); });
+  if (!s) return s;
+
+  TcpServerOptions so;
+  so.name = "protocol";
+  so.bind = config.server.bind;
+  so.port = config.server.port;
+  so.max_clients = config.server.max_clients;
+  so.max_output_bytes = static_cast<size_t>(config.server.client_buffer_kib) * 1024;
+  so.refuse_line = errorLine("too many clients (the maximum is " + std::to_string(config.server.max_clients) +
+                             "); try again later");
+  so.overlong_line = errorLine("line longer than 4096 bytes; closing");
+  TcpServer::Handlers h;
+  h.on_connect = [this](ClientId id) { subscribers[id] = {}; };
+  h.on_line = [this](ClientId id, std::string_view text) { onProtocolLine(id, text); };
+  h.on_disconnect = [this](ClientId id) { subscribers.erase(id); };
+  server.emplace(loop, so, h);
+  s = server->start();
+  if (!s) return s;
+  log::notice(kLog, "protocol listening on " + config.server.bind + ":" + std::to_string(server->port()));
+
+  nlohmann::json ports{{"protocol", server->port()}, {"gpsd", nullptr}};
+  if (config.gpsd.enabled) {
+    TcpServerOptions go;
+    go.name = "gpsd";
+    go.bind = config.gpsd.bind;
+    go.port = config.gpsd.port;
+    go.max_clients = config.gpsd.max_clients;
+    go.max_output_bytes = static_cast<size_t>(config.server.client_buffer_kib) * 1024;
+    go.refuse_line = "{\"class\":\"ERROR\",\"message\":\"too many clients\"}\r\n";
+    go.overlong_line = "{\"class\":\"ERROR\",\"message\":\"request too long\"}\r\n";
+    gpsd_device = "tsattitude:" + (cal.calibration.sensor_serial.empty() ? std::string("sensor")
+                                                                            : cal.calibration.sensor_serial);
+    TcpServer::Handlers gh;
+    gh.on_connect = [this](ClientId id) {
+      gpsd_clients[id] = {};
+      gpsd->send(id, gpsdVersion());  // gpsd greets every client with VERSION
+    };
+    gh.on_line = [this](ClientId id, std::string_view text) { onGpsdLine(id, text); };
+    gh.on_disconnect = [this](ClientId id) { gpsd_clients.erase(id); };
+    gpsd.emplace(loop, go, gh);
+    s = gpsd->start();
+    if (!s) return s;
+    ports["gpsd"] = gpsd->port();
+    log::notice(kLog, "gpsd-compatible port listening on " + config.gpsd.bind + ":" + std::to_string(gpsd->port()));
+  }
+  if (!options.port_file.empty()) {
+    s = writeFileAtomically(options.port_file, ports.dump() + "\n");
+    if (!s) return s;
+  }
+
+  if (config.source == "synthetic") {
+    synthetic.emplace(config.synthetic, config.station, config.noise, cal.model);
+    s = synthetic->check();
+    if (!s) return s;
+    for (DeviceRecord* r : {&camera, &inclinometer, &station}) {
+      r->health = {DeviceState::kGood, 0, "synthetic source"};
+      r->source = "synthetic";
+    }
+  } else {
+    // The device drivers are not in this build yet: say so per device, serve status, flag every pose.
+    camera.source = config.camera.source;
+    inclinometer.source = config.inclinometer.protocol + ":" + config.inclinometer.port;
+    station.source = config.total_station.protocol + ":" + config.total_station.port;
+    for (DeviceRecord* r : {&camera, &inclinometer, &station}) {
+      r->health = {DeviceState::kNotConnected, 0, "no driver for '" + r->source + "' in this build of tsattituded"};
+      log::warning(kLog, r->health.reason);
+    }
+  }
+
+  loop.addTimer(monotonicNowNs() + kStatusPeriodNs, kStatusPeriodNs, [this] { statusTick(); });
+  std::uint64_t usec = 0;
+  if (sd_watchdog_enabled(0, &usec) > 0 && usec > 0) {
+    // Half of WATCHDOG_USEC, from the loop itself: a stalled loop stops the pings and systemd restarts us.
+    const MonoNs period = static_cast<MonoNs>(usec) * 500;
+    loop.addTimer(monotonicNowNs() + period, period, [] { sd_notify(0, "WATCHDOG=1"); });
+    log::info(kLog, "watchdog every " + std::to_string(period / 1'000'000) + " ms");
+  }
+  return {};
+}
+
+void Daemon::Impl::startSynthetic() {
+  const formats::SyntheticConfig& sc = config.synthetic;
+  inclinometer_rng.seed(sc.seed * 3 + 1);
+  station_rng.seed(sc.seed * 3 + 2);
+  const MonoNs now = monotonicNowNs();
+  const MonoNs inc_period = static_cast<MonoNs>(1e9 / sc.inclinometer_rate_hz);
+  const MonoNs sta_period = static_cast<MonoNs>(1e9 / sc.total_station_rate_hz);
+  loop.addTimer(now, inc_period, [this] {
+    const InclinometerSample s = synthetic->inclinometerAt(monotonicNowNs(), inclinometer_rng);
+    pipeline->addInclinometer(s);
+    inclinometer.last_sample_ns = s.t_ns;
+    ++inclinometer.samples;
+  });
+  loop.addTimer(now + sta_period / 2, sta_period, [this] {
+    const StationSample s = synthetic->stationAt(monotonicNowNs(), station_rng);
+    pipeline->addStation(s);
+    station.last_sample_ns = s.t_ns;
+    ++station.samples;
+  });
+  camera_thread = std::thread(&Impl::cameraThread, this, *synthetic, sc.frame_rate_hz, sc.frame_latency_ms, sc.seed * 3);
+}
+
+void Daemon::Impl::cameraThread(SyntheticSensor sensor, double rate_hz, double latency_ms, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const MonoNs period = static_cast<MonoNs>(1e9 / rate_hz);
+  const MonoNs latency = static_cast<MonoNs>(latency_ms * 1e6);
+  MonoNs next = monotonicNowNs();
+  std::uint64_t seq = 0;
+  while (!stop_camera.load()) {
+    next += period;
+    timespec ts{static_cast<time_t>(next / 1'000'000'000), static_cast<long>(next % 1'000'000'000)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+    const MonoNs now = monotonicNowNs();
+    if (now - next > 10 * period) next = now;  // after a long stall, do not burst
+    SpotSample s = sensor.spotAt(now - latency, ++seq, rng);
+    s.delivered_ns = monotonicNowNs();
+    queue->push(s);
+  }
+}
+
+void Daemon::Impl::onSignal(int signo) {
+  if (signo == SIGHUP) {
+    reloadCalibration();
+    return;
+  }
+  log::notice(kLog, std::string("stopping on ") + (signo == SIGTERM ? "SIGTERM" : "SIGINT"));
+  loop.stop();
+}
+
+void Daemon::Impl::reloadCalibration() {
+  auto loaded = loadCalibration(config.calibration, config.noise);
+  if (!loaded) {
+    log::error(kLog, "calibration reload failed, keeping the model " + cal.id + ": " + loaded.message());
+    last_reload = {{"ok", false}, {"utc", isoUtc(wallNowNs(), 3)}, {"message", loaded.message()}};
+    return;
+  }
+  cal = std::move(*loaded);
+  pipeline->setModel(cal.model, cal.predicted_sigma_deg);  // between two frames: every pose uses one model
+  log::notice(kLog, "calibration reloaded: " + cal.id + " (created " + cal.calibration.created + ")");
+  last_reload = {{"ok", true}, {"utc", isoUtc(wallNowNs(), 3)}, {"message", "reloaded"}};
+}
+
+void Daemon::Impl::onFrames() {
+  SpotSample s;
+  while (queue->pop(&s)) {
+    const MonoNs now = monotonicNowNs();
+    const std::int64_t utc = wallNowNs() - (now - s.t_ns);
+    camera.last_sample_ns = s.t_ns;
+    ++camera.samples;
+    ++frames;
+    const Pose& p = pipeline->process(s, utc);
+    if (p.valid) ++valid_poses;
+    publish(p);
+    latencies[latency_count++ % kLatencyWindow] = monotonicNowNs() - s.delivered_ns;
+  }
+}
+
+void Daemon::Impl::publish(const Pose& pose) {
+  latest_pose_line = line({{"type", "pose"}, {"pose", poseToJson(pose)}});
+  const MonoNs now = monotonicNowNs();
+  for (auto& [id, sub] : subscribers) {
+    if (!sub.active || now - sub.last_sent_ns < sub.min_interval_ns) continue;
+    sub.last_sent_ns = now;
+    server->send(id, latest_pose_line);  // a client that does not read is dropped here, never waited for
+  }
+  if (gpsd && pose.valid) {
+    const MonoNs interval = static_cast<MonoNs>(1e9 / config.gpsd.rate_hz);
+    std::string att;
+    for (auto& [id, g] : gpsd_clients) {
+      if (!g.watching || now - g.last_sent_ns < interval) continue;
+      if (att.empty()) att = gpsdAtt(pose, gpsd_device);
+      g.last_sent_ns = now;
+      gpsd->send(id, att);
+    }
+  }
+}
+
+void Daemon::Impl::onProtocolLine(ClientId id, std::string_view text) {
+  std::string request;
+  nlohmann::json args = nlohmann::json::object();
+  const size_t first = text.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return;  // empty lines are ignored
+  if (text[first] == '{') {
+    args = nlohmann::json::parse(text.begin(), text.end(), nullptr, false);
+    if (args.is_discarded() || !args.is_object()) {
+      server->send(id, errorLine("not valid JSON: expected an object such as {\"request\":\"pose\"}"));
+      return;
+    }
+    auto r = args.find("request");
+    if (r == args.end() || !r->is_string()) {
+      server->send(id, errorLine("missing \"request\" (version, status, pose, history, subscribe, unsubscribe)"));
+      return;
+    }
+    request = r->get<std::string>();
+  } else {
+    // A bare word for people at a terminal: "pose", "history 5", "subscribe 10".
+    std::string_view t = text.substr(first);
+    const size_t sp = t.find(' ');
+    request = std::string(t.substr(0, sp));
+    if (sp != std::string_view::npos) {
+      std::string rest(t.substr(sp + 1));
+      char* end = nullptr;
+      const double v = std::strtod(rest.c_str(), &end);
+      if (end != rest.c_str()) args[request == "history" ? "n" : "max_rate_hz"] = v;
+    }
+  }
+  if (request == "version") {
+    server->send(id, line({{"type", "version"},
+                           {"program", "tsattituded"},
+                           {"version", TSATTITUDE_VERSION},
+                           {"protocol", kProtocolVersion}}));
+  } else if (request == "status") {
+    server->send(id, line(status()));
+  } else if (request == "pose") {
+    server->send(id, latest_pose_line);
+  } else if (request == "history") {
+    auto n = args.find("n");
+    double want = 10;
+    if (n != args.end()) {
+      if (!n->is_number() || n->get<double>() < 1) {
+        server->send(id, errorLine("history: \"n\" must be a positive number"));
+        return;
+      }
+      want = n->get<double>();
+    }
+    const size_t count = std::min(pipeline->historySize(), static_cast<size_t>(std::min(want, 1e9)));
+    nlohmann::json poses = nlohmann::json::array();
+    for (size_t i = count; i-- > 0;) poses.push_back(poseToJson(pipeline->recent(i)));  // oldest first
+    server->send(id, line({{"type", "history"}, {"count", count}, {"poses", std::move(poses)}}));
+  } else if (request == "subscribe") {
+    Subscriber& s = subscribers[id];
+    auto r = args.find("max_rate_hz");
+    nlohmann::json rate = nullptr;
+    s.min_interval_ns = 0;
+    if (r != args.end() && !r->is_null()) {
+      if (!r->is_number() || !(r->get<double>() > 0)) {
+        server->send(id, errorLine("subscribe: \"max_rate_hz\" must be a positive number"));
+        return;
+      }
+      s.min_interval_ns = static_cast<MonoNs>(1e9 / r->get<double>());
+      rate = r->get<double>();
+    }
+    s.active = true;
+    s.last_sent_ns = 0;
+    server->send(id, line({{"type", "subscribed"}, {"max_rate_hz", rate}}));
+  } else if (request == "unsubscribe") {
+    subscribers[id].active = false;
+    server->send(id, line({{"type", "unsubscribed"}}));
+  } else {
+    server->send(id, errorLine("unknown request '" + request.substr(0, 64) +
+                               "' (version, status, pose, history, subscribe, unsubscribe)"));
+  }
+}
+
+std::string Daemon::Impl::gpsdVersion() const {
+  // gpsd 3.25's protocol level (docs/devices.md B §4.1), so clients built against it do not warn.
+  return std::string("{\"class\":\"VERSION\",\"release\":\"tsattitude-") + TSATTITUDE_VERSION +
+         "\",\"rev\":\"" TSATTITUDE_VERSION "\",\"proto_major\":3,\"proto_minor\":15}\r\n";
+}
+
+std::string Daemon::Impl::gpsdDevices() const {
+  return "{\"class\":\"DEVICES\",\"devices\":[{\"class\":\"DEVICE\",\"path\":\"" + gpsd_device +
+         "\",\"driver\":\"tsattitude\",\"activated\":\"" + isoUtc(wallNowNs(), 3) + "\",\"flags\":1,\"native\":0}]}\r\n";
+}
+
+void Daemon::Impl::onGpsdLine(ClientId id, std::string_view text) {
+  // Several commands may share a line: "?WATCH={...};?POLL;".
+  size_t pos = 0;
+  while (pos < text.size()) {
+    while (pos < text.size() && (text[pos] == ';' || text[pos] == ' ')) ++pos;
+    if (pos >= text.size()) break;
+    if (text[pos] != '?') {
+      gpsd->send(id, "{\"class\":\"ERROR\",\"message\":\"Unrecognized request '" +
+                         std::string(text.substr(pos, std::min<size_t>(32, text.size() - pos))) + "'\"}\r\n");
+      return;
+    }
+    size_t end = pos + 1;
+    while (end < text.size() && std::isalpha(static_cast<unsigned char>(text[end]))) ++end;
+    const std::string name(text.substr(pos + 1, end - pos - 1));
+    nlohmann::json args = nlohmann::json::object();
+    if (end < text.size() && text[end] == '=') {
+      // The argument is one JSON object: find its end by brace depth (strings respected).
+      size_t k = end + 1;
+      int depth = 0;
+      bool in_string = false;
+      for (; k < text.size(); ++k) {
+        const char c = text[k];
+        if (in_string) {
+          if (c == '\\') ++k;
+          else if (c == '"') in_string = false;
+        } else if (c == '"') {
+          in_string = true;
+        } else if (c == '{') {
+          ++depth;
+        } else if (c == '}' && --depth == 0) {
+          ++k;
+          break;
+        }
+      }
+      args = nlohmann::json::parse(text.substr(end + 1, k - end - 1), nullptr, false);
+      if (args.is_discarded() || !args.is_object()) {
+        gpsd->send(id, "{\"class\":\"ERROR\",\"message\":\"Invalid " + name + " argument\"}\r\n");
+        return;
+      }
+      end = k;
+    }
+    pos = end;
+    if (name == "WATCH") {
+      GpsdClient& g = gpsd_clients[id];
+      auto e = args.find("enable");
+      g.watching = e == args.end() || !e->is_boolean() || *e == true;
+      auto j = args.find("json");
+      const bool json = (j != args.end() && j->is_boolean()) ? (*j == true) : g.watching;
+      gpsd->send(id, gpsdDevices());
+      gpsd->send(id, std::string("{\"class\":\"WATCH\",\"enable\":") + (g.watching ? "true" : "false") +
+                         ",\"json\":" + (json ? "true" : "false") +
+                         ",\"nmea\":false,\"raw\":0,\"scaled\":false,\"timing\":false,\"split24\":false,"
+                         "\"pps\":false}\r\n");
+    } else if (name == "VERSION") {
+      gpsd->send(id, gpsdVersion());
+    } else if (name == "DEVICES") {
+      gpsd->send(id, gpsdDevices());
+    } else if (name == "POLL") {
+      gpsd->send(id, "{\"class\":\"POLL\",\"time\":\"" + isoUtc(wallNowNs(), 3) +
+                         "\",\"active\":1,\"tpv\":[],\"sky\":[]}\r\n");
+    } else {
+      gpsd->send(id, "{\"class\":\"ERROR\",\"message\":\"Unrecognized request '" + name + "'\"}\r\n");
+    }
+  }
+}
+
+nlohmann::json Daemon::Impl::deviceJson(const DeviceRecord& d, MonoNs now) const {
+  DeviceHealth h = d.health;
+  const MonoNs max_age = pipeline->settings().max_sample_age_ns;
+  const MonoNs age = d.last_sample_ns < 0 ? -1 : now - d.last_sample_ns;
+  if (h.state == DeviceState::kGood) {
+    // The driver may think all is well; the samples decide whether they arrive.
+    if (age < 0) {
+      h = {DeviceState::kNoData, 0, "no sample yet"};
+    } else if (age > max_age) {
+      h = {DeviceState::kNoData, 0, "no sample for " + std::to_string(age / 1'000'000) + " ms"};
+    }
+  }
+  nlohmann::json j{{"state", toString(h.state)},
+                   {"reason", h.reason},
+                   {"source", d.source},
+                   {"samples", d.samples},
+                   {"errors", d.errors},
+                   {"sample_age_ms", age < 0 ? nlohmann::json(nullptr) : nlohmann::json(age * 1e-6)}};
+  if (h.state == DeviceState::kDeviceError) j["error_code"] = h.error_code;
+  return j;
+}
+
+nlohmann::json Daemon::Impl::status() const {
+  const MonoNs now = monotonicNowNs();
+  std::vector<MonoNs> lat(latencies.begin(), latencies.begin() + std::min(latency_count, kLatencyWindow));
+  nlohmann::json latency = nullptr;
+  if (!lat.empty()) {
+    std::sort(lat.begin(), lat.end());
+    auto pct = [&lat](double q) { return lat[std::min(lat.size() - 1, static_cast<size_t>(q * lat.size()))] * 1e-3; };
+    latency = {{"p50_us", pct(0.5)}, {"p99_us", pct(0.99)}, {"max_us", lat.back() * 1e-3}, {"count", lat.size()}};
+  }
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  const double cpu_s = ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
+  const Pose* last = pipeline->latest();
+  return {{"type", "status"},
+          {"program", "tsattituded"},
+          {"version", TSATTITUDE_VERSION},
+          {"source", config.source},
+          {"uptime_s", (now - start_ns) * 1e-9},
+          {"utc", isoUtc(wallNowNs(), 3)},
+          {"mono_ns", now},
+          {"devices",
+           {{"camera", deviceJson(camera, now)},
+            {"inclinometer", deviceJson(inclinometer, now)},
+            {"total_station", deviceJson(station, now)}}},
+          {"frames", frames},
+          {"frame_rate_hz", frame_rate_hz},
+          {"drops", queue->drops()},
+          {"poses", frames},
+          {"valid_poses", valid_poses},
+          {"last_pose", last ? nlohmann::json{{"seq", last->seq}, {"valid", last->valid}, {"reason", last->reason}}
+                             : nlohmann::json(nullptr)},
+          {"latency", latency},
+          {"cpu_s", cpu_s},
+          {"clients",
+           {{"protocol", server->clientCount()},
+            {"protocol_max", config.server.max_clients},
+            {"dropped", server->dropped()},
+            {"refused", server->refused()},
+            {"gpsd", gpsd ? nlohmann::json(gpsd->clientCount()) : nlohmann::json(nullptr)}}},
+          {"calibration",
+           {{"path", config.calibration},
+            {"id", cal.id},
+            {"created", cal.calibration.created},
+            {"sensor_serial", cal.calibration.sensor_serial},
+            {"loaded_utc", isoUtc(cal.loaded_utc_ns, 3)},
+            {"last_reload", last_reload}}}};
+}
+
+void Daemon::Impl::statusTick() {
+  const MonoNs now = monotonicNowNs();
+  if (rate_t_prev > 0) frame_rate_hz = static_cast<double>(frames - rate_frames_prev) / ((now - rate_t_prev) * 1e-9);
+  rate_t_prev = now;
+  rate_frames_prev = frames;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "STATUS=%.1f frames/s, %llu poses (%llu valid), %zu clients", frame_rate_hz,
+                static_cast<unsigned long long>(frames), static_cast<unsigned long long>(valid_poses),
+                server->clientCount());
+  sd_notify(0, buf);
+}
+
+}  // namespace tsattitude::daemon

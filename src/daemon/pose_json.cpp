@@ -1,0 +1,90 @@
+#include "tsattitude/daemon/pose_json.h"
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+
+namespace tsattitude::daemon {
+
+namespace {
+nlohmann::json nenh(const Eigen::Vector3d& v) { return {{"n", v[0]}, {"e", v[1]}, {"h", v[2]}}; }
+nlohmann::json ypr(const Eigen::Vector3d& v) { return {{"yaw", v[0]}, {"pitch", v[1]}, {"roll", v[2]}}; }
+nlohmann::json frame(const FrameAttitude& f) {
+  return {{"position_m", nenh(f.position_nenh_m)}, {"position_sigma_m", nenh(f.position_sigma_m)},
+          {"attitude_deg", ypr(f.ypr_deg)}, {"attitude_sigma_deg", ypr(f.ypr_sigma_deg)}};
+}
+nlohmann::json ageMs(MonoNs age_ns) {
+  return age_ns < 0 ? nlohmann::json(nullptr) : nlohmann::json(static_cast<double>(age_ns) * 1e-6);
+}
+}  // namespace
+
+std::string isoUtc(std::int64_t utc_ns, int digits) {
+  std::int64_t sec = utc_ns / 1'000'000'000;
+  std::int64_t frac = utc_ns % 1'000'000'000;
+  if (frac < 0) {
+    frac += 1'000'000'000;
+    --sec;
+  }
+  const std::time_t tt = static_cast<std::time_t>(sec);
+  std::tm tm{};
+  gmtime_r(&tt, &tm);
+  char buf[64];
+  std::int64_t scale = 1;
+  for (int i = digits; i < 9; ++i) scale *= 10;
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%0*lldZ", tm.tm_year + 1900, tm.tm_mon + 1,
+                tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, digits, static_cast<long long>(frac / scale));
+  return buf;
+}
+
+nlohmann::json poseToJson(const Pose& p) {
+  nlohmann::json flags = nlohmann::json::array();
+  for (PoseFlag f : kAllFlags) {
+    if (p.flags & f) flags.push_back(flagName(f));
+  }
+  nlohmann::json j{{"seq", p.seq},
+                   {"frame_seq", p.frame_seq},
+                   {"utc", isoUtc(p.utc_ns, 6)},
+                   {"mono_ns", p.t_ns},
+                   {"valid", p.valid},
+                   {"stale", p.stale},
+                   {"flags", flags}};
+  if (!p.valid) j["reason"] = p.reason;
+  j["body"] = p.valid ? frame(p.body) : nlohmann::json(nullptr);
+  if (p.has_machine) j["machine"] = frame(p.machine);
+  j["raw"] = {{"u_px", p.u_px},
+              {"v_px", p.v_px},
+              {"spot_valid", p.spot_valid},
+              {"eta_rad", p.eta_rad},
+              {"mu_rad", p.mu_rad},
+              {"hz_rad", p.hz_rad},
+              {"v_rad", p.v_rad},
+              {"slope_distance_m", p.slope_distance_m},
+              {"inclinometer_age_ms", ageMs(p.inclinometer_age_ns)},
+              {"total_station_age_ms", ageMs(p.station_age_ns)},
+              {"inclinometer_interpolated", p.inclinometer_interpolated},
+              {"total_station_interpolated", p.station_interpolated}};
+  // json cannot carry NaN: a non-finite raw value (no spot) is written as null.
+  for (auto& [key, value] : j["raw"].items()) {
+    if (value.is_number_float() && !std::isfinite(value.get<double>())) value = nullptr;
+  }
+  return j;
+}
+
+std::string gpsdAtt(const Pose& p, const std::string& device) {
+  // gpsd's json_att_dump: heading, pitch, roll "%.3f", yaw "%.2f"; heading in [0, 360).
+  double heading = std::fmod(p.body.ypr_deg[0], 360.0);
+  if (heading < 0) heading += 360.0;
+  const Eigen::Vector3d& a = p.has_machine ? p.machine.ypr_deg : p.body.ypr_deg;
+  if (p.has_machine) {
+    heading = std::fmod(a[0], 360.0);
+    if (heading < 0) heading += 360.0;
+  }
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "{\"class\":\"ATT\",\"device\":\"%s\",\"time\":\"%s\",\"heading\":%.3f,\"pitch\":%.3f,\"yaw\":%.2f,"
+                "\"roll\":%.3f}\r\n",
+                device.c_str(), isoUtc(p.utc_ns, 3).c_str(), heading, a[1], heading, a[2]);
+  return buf;
+}
+
+}  // namespace tsattitude::daemon
