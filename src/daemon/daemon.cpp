@@ -67,7 +67,10 @@ formats::InstrumentNoise instrumentNoise(const formats::NoiseConfig& n) {
   return i;
 }
 
-std::string line(const nlohmann::json& j) { return j.dump() + "\n"; }
+// Invalid UTF-8 from a client (echoed in an error) is replaced, never thrown.
+std::string line(const nlohmann::json& j) {
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
 std::string errorLine(const std::string& message) { return line({{"type", "error"}, {"error", message}}); }
 
 struct LoadedCalibration {

@@ -139,19 +139,20 @@ bool TcpServer::send(ClientId id, std::string_view data) {
   auto it = clients_.find(id);
   if (it == clients_.end() || it->second.dead) return false;
   Client& c = it->second;
+  // A client that has not taken its earlier output (beyond the limit) does not read: drop it. One large reply
+  // (a long history) may exceed the limit on its own; only what is still unread when more comes counts.
+  if (c.out.size() - c.out_pos > options_.max_output_bytes) {
+    ++dropped_;
+    kill(id, "does not read: output queue over the limit, dropped");
+    return false;
+  }
   if (c.out_pos > 0 && c.out_pos == c.out.size()) {
     c.out.clear();
     c.out_pos = 0;
   }
   c.out.append(data);
   flush(id, c);
-  if (c.dead) return false;
-  if (c.out.size() - c.out_pos > options_.max_output_bytes) {
-    kill(id, "does not read: output queue over the limit, dropped");
-    ++dropped_;
-    return false;
-  }
-  return true;
+  return !c.dead;
 }
 
 void TcpServer::closeAfterFlush(ClientId id) {

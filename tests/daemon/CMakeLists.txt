@@ -1,0 +1,7 @@
+tsattitude_add_test(daemon_test
+  SOURCES alignment_test.cpp config_test.cpp event_loop_test.cpp pipeline_test.cpp
+  DEPS tsattitude::daemon tsattitude::formats)
+# tsattituded as a process on loopback: the protocol, limits, truth, gpsd clients, signals.
+tsattitude_add_test(daemon_process_test SOURCES daemon_process_test.cpp
+  DEPS tsattitude::daemon tsattitude::formats nlohmann_json::nlohmann_json TIMEOUT 120)
+add_dependencies(daemon_process_test tsattituded)

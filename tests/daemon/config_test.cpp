@@ -1,0 +1,63 @@
+// The daemon's configuration: the documented example parses; every error names the file, line and field.
+#include <gtest/gtest.h>
+
+#include "tsattitude/formats/daemon_config.h"
+
+namespace tsattitude::formats {
+namespace {
+
+TEST(DaemonConfigTest, TheDocumentedExampleParses) {
+  auto c = readDaemonConfig(std::string(TSATTITUDE_SOURCE_DIR) + "/config/tsattituded.yaml");
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(c->source, "devices");
+  EXPECT_EQ(c->total_station.protocol, "geocom");
+  EXPECT_EQ(c->total_station.baud, 19200);
+  EXPECT_EQ(c->inclinometer.port, "/dev/ttyUSB1");
+  EXPECT_EQ(c->camera.source, "aravis:TS-attitude-camera");
+  EXPECT_EQ(c->server.bind, "127.0.0.1");
+  EXPECT_EQ(c->server.port, 7400);
+  EXPECT_FALSE(c->gpsd.enabled);
+  EXPECT_EQ(c->gpsd.port, 7401);
+  EXPECT_FALSE(c->machine.has_value());
+}
+
+TEST(DaemonConfigTest, RelativeCalibrationIsResolvedAgainstTheFile) {
+  auto c = parseDaemonConfig("calibration: cal.yaml\nsource: synthetic\n", "/etc/x/d.yaml", "/etc/x");
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(c->calibration, "/etc/x/cal.yaml");
+}
+
+struct BadCase {
+  const char* text;
+  const char* expect;  // a part of the message: line:column and field
+};
+
+TEST(DaemonConfigTest, ErrorsNameFileLineAndField) {
+  const BadCase cases[] = {
+      {"source: synthetic\n", "d.yaml:1:1: calibration: missing"},
+      {"calibration: c.yaml\nsource: magic\n", "d.yaml:2:9: source: 'magic' is not one of"},
+      {"calibration: c.yaml\nsource: synthetic\nserver: {port: 70000}\n", "d.yaml:3:16: server.port: must be within"},
+      {"calibration: c.yaml\nsource: synthetic\nserver: {prot: 1}\n", "d.yaml:3:10: server.prot: unknown field"},
+      {"calibration: c.yaml\nsource: synthetic\nalignment:\n  max_sample_age_ms: soon\n",
+       "d.yaml:4:22: alignment.max_sample_age_ms: expected a finite number"},
+      {"calibration: c.yaml\ndevices:\n  total_station: {port: /dev/ttyUSB0, protocol: geocom, baud: 19200}\n"
+       "  inclinometer: {port: /dev/ttyUSB1, protocol: morse, baud: 9600}\n  camera: {source: \"v4l2:/dev/video0\"}\n",
+       "d.yaml:4:48: devices.inclinometer.protocol: 'morse' is not one of: jewell-ascii, bcd68, nivel"},
+      {"calibration: c.yaml\ndevices:\n  total_station: {port: /dev/ttyUSB0, protocol: geocom, baud: 19200}\n"
+       "  inclinometer: {port: /dev/ttyUSB1, protocol: bcd68, baud: 9600}\n  camera: {source: \"webcam\"}\n",
+       "devices.camera.source: 'webcam': expected aravis:NAME"},
+      {"calibration: c.yaml\n", "devices: missing"},
+      {"calibration: c.yaml\nsource: synthetic\ngpsd: {enabled: maybe}\n", "d.yaml:3:17: gpsd.enabled: expected true or false"},
+      {"calibration: c.yaml\nsource: synthetic\nmachine: {lever_arm_in_body_m: [1, 2]}\n",
+       "machine.lever_arm_in_body_m: expected a list of 3 numbers"},
+      {"calibration: [c.yaml\n", "d.yaml:2:1: not valid YAML"},
+  };
+  for (const BadCase& b : cases) {
+    auto c = parseDaemonConfig(b.text, "d.yaml", ".");
+    ASSERT_FALSE(c.ok()) << b.text;
+    EXPECT_NE(c.message().find(b.expect), std::string::npos) << "got: " << c.message();
+  }
+}
+
+}  // namespace
+}  // namespace tsattitude::formats

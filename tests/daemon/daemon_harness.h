@@ -1,0 +1,210 @@
+// Runs tsattituded as a child process for a test (a real process on loopback, ephemeral ports) and talks to it
+// with line clients that wait by poll(2) with generous timeouts, never by sleeping.
+#pragma once
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tsattitude/base/clock.h"
+
+namespace tsattitude::testing {
+
+inline std::string tempDir() {
+  char tmpl[] = "/tmp/tsattituded-test-XXXXXX";
+  const char* d = ::mkdtemp(tmpl);
+  return d ? d : "/tmp";
+}
+
+inline void writeText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+inline std::string readText(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// Waits for `done` with a deadline; polls every 20 ms (only for things that have no fd to wait on).
+template <typename F>
+bool waitFor(F done, double timeout_s = 20) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return done();
+}
+
+class LineClient {
+ public:
+  explicit LineClient(int port, int receive_buffer = 0) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    if (receive_buffer > 0) ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer, sizeof receive_buffer);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    ::inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    if (::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+    }
+  }
+  ~LineClient() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  LineClient(const LineClient&) = delete;
+  LineClient& operator=(const LineClient&) = delete;
+  bool connected() const { return fd_ >= 0; }
+  int fd() const { return fd_; }
+
+  bool send(const std::string& text) {
+    size_t off = 0;
+    while (off < text.size()) {
+      const ssize_t n = ::send(fd_, text.data() + off, text.size() - off, MSG_NOSIGNAL);
+      if (n <= 0) return false;
+      off += static_cast<size_t>(n);
+    }
+    return true;
+  }
+
+  // The next line (without its LF), or nullopt on timeout or when the server closed the connection.
+  std::optional<std::string> readLine(double timeout_s = 10) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    for (;;) {
+      const size_t nl = buf_.find('\n');
+      if (nl != std::string::npos) {
+        std::string l = buf_.substr(0, nl);
+        buf_.erase(0, nl + 1);
+        return l;
+      }
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return std::nullopt;
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return std::nullopt;
+      char b[65536];
+      const ssize_t n = ::recv(fd_, b, sizeof b, 0);
+      if (n <= 0) {
+        closed_ = true;
+        return std::nullopt;
+      }
+      buf_.append(b, static_cast<size_t>(n));
+    }
+  }
+
+  std::optional<nlohmann::json> readJson(double timeout_s = 10) {
+    auto l = readLine(timeout_s);
+    if (!l) return std::nullopt;
+    auto j = nlohmann::json::parse(*l, nullptr, false);
+    if (j.is_discarded()) return std::nullopt;
+    return j;
+  }
+
+  // Sends a request line and returns the reply.
+  std::optional<nlohmann::json> request(const std::string& line, double timeout_s = 10) {
+    if (!send(line + "\n")) return std::nullopt;
+    return readJson(timeout_s);
+  }
+
+  // Whether the server has closed this connection (reads and discards what is left, up to the timeout).
+  bool closedByServer(double timeout_s = 10) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (!closed_ && std::chrono::steady_clock::now() < end) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 100) <= 0) continue;
+      char b[65536];
+      const ssize_t n = ::recv(fd_, b, sizeof b, 0);
+      if (n <= 0) closed_ = true;
+    }
+    return closed_;
+  }
+
+ private:
+  int fd_ = -1;
+  std::string buf_;
+  bool closed_ = false;
+};
+
+// tsattituded with a configuration written by the test; ports are ephemeral (port 0) and read back.
+class DaemonProcess {
+ public:
+  DaemonProcess(const std::string& dir, const std::string& config_yaml) : dir_(dir) {
+    writeText(dir_ + "/tsattituded.yaml", config_yaml);
+    const std::string port_file = dir_ + "/ports.json";
+    ::unlink(port_file.c_str());
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int err = ::open((dir_ + "/stderr.log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(err, 2);
+      const std::string bin = std::string(TSATTITUDE_BIN_DIR) + "/tsattituded";
+      const std::string cfg = dir_ + "/tsattituded.yaml";
+      ::execl(bin.c_str(), bin.c_str(), "--config", cfg.c_str(), "--port-file", port_file.c_str(),
+              static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    waitFor([&] {
+      if (exited()) return true;
+      auto j = nlohmann::json::parse(readText(port_file), nullptr, false);
+      if (j.is_discarded() || !j.is_object()) return false;
+      port_ = j["protocol"].get<int>();
+      if (j["gpsd"].is_number()) gpsd_port_ = j["gpsd"].get<int>();
+      return true;
+    });
+  }
+  ~DaemonProcess() {
+    if (pid_ > 0 && status_ < 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  int port() const { return port_; }
+  int gpsdPort() const { return gpsd_port_; }
+  pid_t pid() const { return pid_; }
+  std::string log() const { return readText(dir_ + "/stderr.log"); }
+  bool exited() {
+    if (status_ >= 0) return true;
+    int st;
+    if (::waitpid(pid_, &st, WNOHANG) == pid_) {
+      status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+      return true;
+    }
+    return false;
+  }
+  // Sends SIGTERM and returns the exit code (-1 if it did not exit in time).
+  int terminate(double timeout_s = 20) {
+    ::kill(pid_, SIGTERM);
+    waitFor([&] { return exited(); }, timeout_s);
+    return status_;
+  }
+  int exitCode() const { return status_; }
+
+ private:
+  std::string dir_;
+  pid_t pid_ = -1;
+  int port_ = 0, gpsd_port_ = 0;
+  int status_ = -1;
+};
+
+inline std::string syntheticConfig(const std::string& calibration, const std::string& extra = "") {
+  return "calibration: " + calibration +
+         "\nsource: synthetic\nserver: {port: 0, max_clients: 4, client_buffer_kib: 256}\n"
+         "gpsd: {enabled: true, port: 0, rate_hz: 20}\n" +
+         extra;
+}
+
+}  // namespace tsattitude::testing
