@@ -190,6 +190,7 @@ int Daemon::run() {
 
 Status Daemon::Impl::init() {
   start_ns = monotonicNowNs();
+  rate_t_prev = start_ns;
   auto loaded = loadCalibration(config.calibration, config.noise);
   if (!loaded) return makeError(loaded.message());
   cal = std::move(*loaded);

@@ -419,3 +419,36 @@ TEST(DaemonStartTest, BadConfigurationStopsWithOneMessageNamingTheField) {
 
 }  // namespace
 }  // namespace tsattitude::testing
+
+namespace tsattitude::testing {
+namespace {
+
+TEST_F(DaemonProcessTest, ClientsForPeopleShowPoseStatusAndWatch) {
+  start();
+  LineClient c(daemon_->port());
+  waitValidPose(c);
+  const std::string port = " --port " + std::to_string(daemon_->port());
+  const CommandResult pose = runCommand(binary("tsattitude") + " pose" + port);
+  EXPECT_EQ(pose.exit_code, 0) << pose.out;
+  EXPECT_NE(pose.out.find("valid"), std::string::npos) << pose.out;
+  EXPECT_NE(pose.out.find("yaw"), std::string::npos) << pose.out;
+  const CommandResult json = runCommand(binary("tsattitude") + " pose --json" + port);
+  auto j = nlohmann::json::parse(json.out, nullptr, false);
+  ASSERT_FALSE(j.is_discarded()) << json.out;
+  EXPECT_TRUE(j["valid"].get<bool>());
+  const CommandResult status = runCommand(binary("tsattitude") + " status" + port);
+  EXPECT_EQ(status.exit_code, 0);
+  EXPECT_NE(status.out.find("inclinometer   good"), std::string::npos) << status.out;
+  // Not a terminal: one JSON line a pose.
+  const CommandResult watch = runCommand(binary("tsattitude") + " watch --count 3 --rate 50" + port);
+  EXPECT_EQ(watch.exit_code, 0);
+  int lines = 0;
+  for (size_t p = 0; (p = watch.out.find('\n', p)) != std::string::npos; ++p) ++lines;
+  EXPECT_EQ(lines, 3) << watch.out;
+  const CommandResult refused = runCommand(binary("tsattitude") + " pose --port 1 2>&1");
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.out.find("127.0.0.1:1"), std::string::npos) << refused.out;
+}
+
+}  // namespace
+}  // namespace tsattitude::testing
