@@ -8,7 +8,6 @@
 #include <sys/stat.h>
 #include <sys/un.h>
 
-#include <regex>
 
 #include "daemon/daemon_harness.h"
 #include "fakes/run_command.h"
@@ -65,12 +64,12 @@ TEST(SystemdTest, NotifiesReadyStatusWatchdogAndStopping) {
 TEST(SystemdTest, UnitExposureScoreIsAtMostTwo) {
   const std::string unit = std::string(TSATTITUDE_SOURCE_DIR) + "/config/tsattituded.service";
   const CommandResult r = runCommand("systemd-analyze security --offline=true --no-pager " + unit + " 2>&1");
-  std::smatch m;
-  const std::regex score("Overall exposure level for tsattituded.service: ([0-9.]+)");
-  if (r.exit_code != 0 || !std::regex_search(r.out, m, score)) {
+  const std::string marker = "Overall exposure level for tsattituded.service: ";
+  const size_t at = r.out.find(marker);
+  if (r.exit_code != 0 || at == std::string::npos) {
     GTEST_SKIP() << "systemd-analyze security --offline does not work here: " << r.out.substr(0, 300);
   }
-  EXPECT_LE(std::stod(m[1]), 2.0) << r.out;
+  EXPECT_LE(std::stod(r.out.substr(at + marker.size(), 8)), 2.0) << r.out;
   const std::string text = readText(unit);
   for (const char* line : {"Type=notify", "Restart=on-failure", "WatchdogSec=", "NoNewPrivileges=yes",
                            "ProtectSystem=strict", "DevicePolicy=closed", "SupplementaryGroups=dialout video",
