@@ -86,6 +86,7 @@ EventLoop::TimerId EventLoop::addTimer(MonoNs first_ns, MonoNs period_ns, TimerH
 }
 
 void EventLoop::cancelTimer(TimerId id) {
+  cancelled_.push_back(id);  // a timer already taken out as due in this batch must not run either
   timers_.erase(std::remove_if(timers_.begin(), timers_.end(), [id](const Timer& t) { return t.id == id; }),
                 timers_.end());
   armTimerFd();
@@ -108,6 +109,7 @@ void EventLoop::runTimers() {
   const MonoNs now = monotonicNowNs();
   // Collect the due timers first: a handler may add or cancel timers.
   std::vector<Timer> due;
+  cancelled_.clear();
   while (!timers_.empty() && timers_.front().deadline_ns <= now) {
     due.push_back(std::move(timers_.front()));
     timers_.erase(timers_.begin());
@@ -123,12 +125,10 @@ void EventLoop::runTimers() {
     }
   }
   for (Timer& t : due) {
-    // A handler of this batch may have cancelled a later one: run only timers still known (periodic) or one-shot.
-    const bool still_there = t.period_ns == 0 || std::any_of(timers_.begin(), timers_.end(), [&](const Timer& x) {
-                               return x.id == t.id;
-                             });
-    if (still_there) (*t.handler)();
+    // A handler of this batch may have cancelled a later one of it.
+    if (std::find(cancelled_.begin(), cancelled_.end(), t.id) == cancelled_.end()) (*t.handler)();
   }
+  cancelled_.clear();
   armTimerFd();
 }
 

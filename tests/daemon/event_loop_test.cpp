@@ -34,7 +34,10 @@ TEST(EventLoopTest, TimersFireInDeadlineOrderAndCanBeCancelled) {
   periodic = loop.addTimer(now + 5 * kMs, 4 * kMs, [&] {
     if (++ticks == 3) loop.cancelTimer(periodic);
   });
-  loop.addTimer(now + 40 * kMs, 0, [&] { loop.stop(); });
+  // Stops once everything has had its turn, however late a busy machine runs the loop.
+  loop.addTimer(now + 40 * kMs, 5 * kMs, [&] {
+    if (ticks == 3) loop.stop();
+  });
   loop.run();
   EXPECT_EQ(order, (std::vector<int>{1, 3}));
   EXPECT_EQ(ticks, 3);

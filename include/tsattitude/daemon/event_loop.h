@@ -64,6 +64,7 @@ class EventLoop {
   std::map<int, FdEntry> fds_;
   std::uint32_t next_generation_ = 1;
   std::vector<Timer> timers_;  // sorted by deadline
+  std::vector<TimerId> cancelled_;  // cancelled while a batch of due timers runs
   TimerId next_timer_ = 1;
   bool running_ = false;
 };
