@@ -18,3 +18,5 @@ foreach(target IN LISTS fuzz_targets)
            WORKING_DIRECTORY ${work})
   set_tests_properties(fuzz.${target} PROPERTIES LABELS fuzz TIMEOUT 120)
 endforeach()
+# What the fuzz build preset builds: only the fuzz targets, not the whole project a third time.
+add_custom_target(fuzz_all DEPENDS ${fuzz_targets})
