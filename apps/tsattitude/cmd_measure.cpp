@@ -39,15 +39,8 @@ int runMeasure(const MeasureOptions& o) {
   nlohmann::json rows = nlohmann::json::array();
   if (!o.json) std::cout << "row,yaw_deg,pitch_deg,roll_deg,sigma_yaw_deg,sigma_pitch_deg,sigma_roll_deg,valid,reason\n";
   for (const auto& row : observations->rows) {
-    model::FusionInput in;
-    in.u_px = row.has_spot ? row.u_px : std::nan("");
-    in.v_px = row.has_spot ? row.v_px : std::nan("");
-    in.eta_rad = row.eta_rad;
-    in.mu_rad = row.mu_rad;
-    in.hz_rad = row.hz_rad;
-    in.v_rad = row.v_rad;
     model::Attitude a;
-    model::fuse(sensor, in, &a);
+    model::fuse(sensor, formats::fusionInput(row), &a);
     const bool valid = a.ok();
     const std::string reason = valid ? "" : model::toString(a.status);
     double values[6] = {a.ypr.yaw_rad, a.ypr.pitch_rad, a.ypr.roll_rad, std::sqrt(a.ypr_covariance(0, 0)),

@@ -16,15 +16,8 @@ Result<VerificationReport> verifyCalibration(const formats::Calibration& calibra
   for (const auto& row : observations.rows) {
     if (row.step != formats::Step::kVerification) continue;
     ++verification_rows;
-    model::FusionInput in;
-    in.u_px = row.has_spot ? row.u_px : std::nan("");
-    in.v_px = row.has_spot ? row.v_px : std::nan("");
-    in.eta_rad = row.eta_rad;
-    in.mu_rad = row.mu_rad;
-    in.hz_rad = row.hz_rad;
-    in.v_rad = row.v_rad;
     model::Attitude a;
-    model::fuse(sensor, in, &a);
+    model::fuse(sensor, formats::fusionInput(row), &a);
     if (!a.ok()) {
       out.skipped.push_back({row.row, model::toString(a.status)});
       continue;

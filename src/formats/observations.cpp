@@ -123,6 +123,17 @@ Result<Observations> readObservations(const std::string& path) {
   return parseObservations(*text, path);
 }
 
+model::FusionInput fusionInput(const ObservationRow& row) {
+  model::FusionInput in;
+  in.u_px = row.has_spot ? row.u_px : std::nan("");
+  in.v_px = row.has_spot ? row.v_px : std::nan("");
+  in.eta_rad = row.eta_rad;
+  in.mu_rad = row.mu_rad;
+  in.hz_rad = row.hz_rad;
+  in.v_rad = row.v_rad;
+  return in;
+}
+
 std::string formatObservationRow(const ObservationRow& r) {
   std::string s = toString(r.step);
   for (double v : {r.alpha_deg, r.beta_deg, r.gamma_deg, r.hz_rad, r.v_rad, r.dist_m}) s += "," + formatDouble(v);

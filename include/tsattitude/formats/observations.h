@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tsattitude/base/result.h"
+#include "tsattitude/model/fusion.h"
 
 namespace tsattitude::formats {
 
@@ -37,6 +38,9 @@ inline constexpr const char* kObservationHeader = "step,alpha_deg,beta_deg,gamma
 
 Result<Observations> parseObservations(const std::string& text, const std::string& source_name);
 Result<Observations> readObservations(const std::string& path);
+
+// The fusion inputs of a row; a row without a spot gives NaN u, v (fuse() then reports kSpotNotFinite).
+model::FusionInput fusionInput(const ObservationRow& row);
 
 // One data line (no newline) in the standard column order, numbers in shortest round-trip form.
 std::string formatObservationRow(const ObservationRow& row);

@@ -196,9 +196,8 @@ Result<BenchRecording> simulateBench(const BenchConfig& config) {
   const model::SensorModel sensor = formats::sensorModel(truthCalibration(config.truth), noise);
   std::vector<model::VerificationPose> poses;
   for (const auto& r : rec.verification.rows) {
-    model::FusionInput in{r.u_px, r.v_px, r.eta_rad, r.mu_rad, r.hz_rad, r.v_rad};
     model::Attitude att;
-    model::fuse(sensor, in, &att);
+    model::fuse(sensor, formats::fusionInput(r), &att);
     if (!att.ok()) return makeError(std::string("bench: a verification pose does not fuse: ") + model::toString(att.status));
     poses.push_back({{r.alpha_deg * kRadPerDeg, r.beta_deg * kRadPerDeg, r.gamma_deg * kRadPerDeg},
                      att.station_from_camera});
