@@ -47,3 +47,9 @@ endforeach()
 
 add_subdirectory(tests)
 add_subdirectory(apps)
+
+# What the tsan build preset builds: the tests marked THREADED (and the programs they run), not the whole project.
+if(TSATTITUDE_TSAN)
+  get_property(threaded_tests GLOBAL PROPERTY TSATTITUDE_THREADED_TESTS)
+  add_custom_target(tsan_all DEPENDS ${threaded_tests})
+endif()

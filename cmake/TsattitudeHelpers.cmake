@@ -12,10 +12,15 @@ function(tsattitude_add_library module)
   set_target_properties(tsattitude_${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
-# tsattitude_add_test(<name> SOURCES … [DEPS …] [LABELS …] [TIMEOUT s])
-#   A GoogleTest executable whose tests ctest discovers when it runs them (not at build time).
+# tsattitude_add_test(<name> SOURCES … [DEPS …] [LABELS …] [TIMEOUT s] [RESOURCE_LOCK r] [RUN_SERIAL] [THREADED])
+#   A GoogleTest executable whose tests ctest discovers when it runs them (not at build time). THREADED marks a
+#   test of code that runs threads (the daemon's, the simulators', the serial port's): the tsan preset builds and
+#   runs only those (target tsan_all); the others are neither built nor registered with ctest there. RESOURCE_LOCK names
+#   a resource the tests must not share with another test running at the same time (gige_loopback: the fake GigE
+#   camera binds only 127.0.0.1:3956). RUN_SERIAL: nothing else runs beside it (a test that checks rates under
+#   load it makes itself).
 function(tsattitude_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "THREADED;RUN_SERIAL" "TIMEOUT;RESOURCE_LOCK" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main tsattitude_warnings)
@@ -23,11 +28,33 @@ function(tsattitude_add_test name)
     TSATTITUDE_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
     TSATTITUDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
     TSATTITUDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  if(TSATTITUDE_TSAN AND NOT ARG_THREADED)
+    set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL ON)
+    return()
+  endif()
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+  if(ARG_THREADED)
+    set_property(GLOBAL APPEND PROPERTY TSATTITUDE_THREADED_TESTS ${name})
+  endif()
+  # gtest_discover_tests flattens a list-valued property into extra property/value pairs: one label at most, and
+  # RESOURCE_LOCK passed only when given.
+  set(properties TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_LABELS)
+    list(LENGTH ARG_LABELS n)
+    if(n GREATER 1)
+      message(FATAL_ERROR "tsattitude_add_test(${name}): one label at most")
+    endif()
+    list(APPEND properties LABELS ${ARG_LABELS})
+  endif()
+  if(ARG_RESOURCE_LOCK)
+    list(APPEND properties RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
+  endif()
+  if(ARG_RUN_SERIAL)
+    list(APPEND properties RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 # tsattitude_add_program(<name> SOURCES … [DEPS …])

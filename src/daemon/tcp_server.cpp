@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -16,6 +17,7 @@ namespace tsattitude::daemon {
 
 namespace {
 constexpr size_t kReadChunk = 16384;
+constexpr size_t kMaxSocketSendBuffer = 256 * 1024;
 }
 
 TcpServer::TcpServer(EventLoop& loop, TcpServerOptions options, Handlers handlers)
@@ -73,6 +75,18 @@ void TcpServer::onAccept() {
     }
     const int one = 1;
     ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    // The kernel's send buffer is bounded too (it would otherwise grow to net.ipv4.tcp_wmem's 4 MiB for a client
+    // that reads slowly), so a slow reader is found by the output limit within seconds and what one client can
+    // hold is bounded: this buffer (the kernel doubles it) plus max_output_bytes.
+    const int sndbuf = static_cast<int>(std::min<size_t>(options_.max_output_bytes, kMaxSocketSendBuffer));
+    ::setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
+    // A peer that vanished without closing (power cut, cable pulled: a half-open connection) is found by TCP
+    // keepalive after about 60 s and its slot freed.
+    const int idle_s = 30, interval_s = 10, probes = 3;
+    ::setsockopt(fd, SOL_SOCKET, SO_KEEPALIVE, &one, sizeof one);
+    ::setsockopt(fd, IPPROTO_TCP, TCP_KEEPIDLE, &idle_s, sizeof idle_s);
+    ::setsockopt(fd, IPPROTO_TCP, TCP_KEEPINTVL, &interval_s, sizeof interval_s);
+    ::setsockopt(fd, IPPROTO_TCP, TCP_KEEPCNT, &probes, sizeof probes);
     const ClientId id = next_id_++;
     Client& c = clients_[id];
     c.fd.reset(fd);

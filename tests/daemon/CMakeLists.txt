@@ -1,10 +1,23 @@
 tsattitude_add_test(daemon_test
   SOURCES alignment_test.cpp config_test.cpp event_loop_test.cpp pipeline_test.cpp
-  DEPS tsattitude::daemon tsattitude::formats)
+  DEPS tsattitude::daemon tsattitude::formats THREADED)
 # tsattituded as a process on loopback: the protocol, limits, truth, gpsd clients, signals.
 tsattitude_add_test(daemon_process_test SOURCES daemon_process_test.cpp
-  DEPS tsattitude::daemon tsattitude::formats nlohmann_json::nlohmann_json TIMEOUT 120)
+  DEPS tsattitude::daemon tsattitude::formats nlohmann_json::nlohmann_json TIMEOUT 120 THREADED)
 add_dependencies(daemon_process_test tsattituded tsattitude)
 tsattitude_add_test(daemon_systemd_test SOURCES systemd_test.cpp DEPS nlohmann_json::nlohmann_json tsattitude::base
-  TIMEOUT 120)
+  TIMEOUT 120 THREADED)
 add_dependencies(daemon_systemd_test tsattituded tsattitude)
+# 288 concurrent clients of every behaviour against tsattituded for a bounded time (docs/reliability.md). Alone
+# on the machine (it checks rates); not under ThreadSanitizer, whose slowdown makes rates meaningless (the event
+# loop it loads is one thread; the daemon's threads are covered by daemon_process_test there).
+tsattitude_add_test(daemon_load_test SOURCES load_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
+  TIMEOUT 120 LABELS load RUN_SERIAL)
+add_dependencies(daemon_load_test tsattituded)
+# The wall clock stepped under the daemon by a preloaded shim (tests/fakes/wall_clock_shift.c, a mock of the
+# system clock; the machine's own clock is left alone).
+add_library(wall_clock_shift MODULE ${CMAKE_SOURCE_DIR}/tests/fakes/wall_clock_shift.c)
+tsattitude_add_test(daemon_wall_clock_test SOURCES wall_clock_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
+  TIMEOUT 120 LABELS fault THREADED)
+target_compile_definitions(daemon_wall_clock_test PRIVATE TSATTITUDE_WALL_SHIFT_LIB="$<TARGET_FILE:wall_clock_shift>")
+add_dependencies(daemon_wall_clock_test tsattituded wall_clock_shift)

@@ -1,0 +1,427 @@
+// The load test of the reliability issue: tsattituded as a real process on loopback, with 288 concurrent clients
+// of every behaviour at once — subscribers taking every pose, pollers asking `pose`, gpsd watchers, clients that
+// connect and vanish (with and without reading, some sending garbage), slow readers that never read, idle and
+// half-written connections, half-closed ones — for a bounded time. It checks what a guidance client relies on:
+// the well-behaved keep the full rate with no pose missing, answers stay prompt, the slow readers are dropped
+// (not allowed to stall the others), memory stays bounded, no descriptor leaks, and the daemon stops cleanly
+// (under the asan preset its leak check runs at that exit).
+//
+// One thread drives every client through epoll with non-blocking sockets, so the test's own scheduling cannot
+// make a client look slow: a well-behaved client is read whenever the kernel has data for it.
+#include <arpa/inet.h>
+#include <dirent.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <netinet/in.h>
+#include <sys/epoll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "daemon/daemon_harness.h"
+
+namespace tsattitude::testing {
+namespace {
+
+constexpr int kCountSubscribers = 64, kCountPollers = 64, kCountChurners = 64, kCountSlowReaders = 32,
+              kCountIdle = 16, kCountPartial = 16, kCountHalfClosed = 16, kCountGpsdWatchers = 16;
+constexpr int kProtocolClients = kCountSubscribers + kCountPollers + kCountChurners + kCountSlowReaders +
+                                  kCountIdle + kCountPartial + kCountHalfClosed;
+constexpr double kFrameRateHz = 100, kGpsdRateHz = 10;
+constexpr double kWarmUpS = 3, kRunS = 15;
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;  // the sanitizers' own allocators keep freed memory for a while (quarantine)
+#else
+constexpr bool kSanitized = false;
+#endif
+
+// Reads what is queued until the peer's end of stream (true) or the timeout (false).
+bool drainedToEnd(int fd, double timeout_s) {
+  const double end = static_cast<double>(monotonicNowNs()) * 1e-9 + timeout_s;
+  char big[65536];
+  while (static_cast<double>(monotonicNowNs()) * 1e-9 < end) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) continue;
+    const ssize_t n = ::recv(fd, big, sizeof big, 0);
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) return true;
+  }
+  return false;
+}
+
+double nowS() { return static_cast<double>(monotonicNowNs()) * 1e-9; }
+
+long residentKib(pid_t pid) {
+  std::FILE* f = std::fopen(("/proc/" + std::to_string(pid) + "/status").c_str(), "r");
+  if (!f) return -1;
+  char line[256];
+  long kib = -1;
+  while (std::fgets(line, sizeof line, f))
+    if (std::sscanf(line, "VmRSS: %ld kB", &kib) == 1) break;
+  std::fclose(f);
+  return kib;
+}
+
+int openFds(pid_t pid) {
+  DIR* d = ::opendir(("/proc/" + std::to_string(pid) + "/fd").c_str());
+  if (!d) return -1;
+  int n = 0;
+  while (const dirent* e = ::readdir(d))
+    if (e->d_name[0] != '.') ++n;
+  ::closedir(d);
+  return n;
+}
+
+enum class Kind { kSubscriber, kPoller, kChurner, kSlowReader, kIdle, kPartial, kHalfClosed, kGpsd };
+
+struct Client {
+  Kind kind;
+  int index = 0;
+  int fd = -1;
+  bool connected = false;  // the non-blocking connect completed
+  bool closed_by_server = false;
+  std::string in;
+  // Subscribers and gpsd watchers: what they received during the measured window.
+  long window_lines = 0;
+  std::uint64_t last_seq = 0;
+  long seq_gaps = 0;
+  // Pollers: the outstanding request's send time (0: none).
+  double asked_at = 0, next_ask = 0;
+  long answers = 0, errors = 0;
+  double worst_answer_s = 0;
+  // Churners: cycles completed, and what this cycle does.
+  long cycles = 0;
+  int cycle_mode = 0;
+  double next_cycle = 0;
+};
+
+class Load {
+ public:
+  Load(int port, int gpsd_port) : port_(port), gpsd_port_(gpsd_port), ep_(::epoll_create1(EPOLL_CLOEXEC)) {}
+  ~Load() {
+    for (auto& c : clients_)
+      if (c->fd >= 0) ::close(c->fd);
+    ::close(ep_);
+  }
+
+  void add(Kind kind, int index) {
+    auto c = std::make_unique<Client>();
+    c->kind = kind;
+    c->index = index;
+    clients_.push_back(std::move(c));
+    open(*clients_.back());
+  }
+
+  // Runs the clients until `until_s`; `measuring` turns on the window counters.
+  void run(double until_s, bool measuring) {
+    measuring_ = measuring;
+    epoll_event ev[64];
+    while (nowS() < until_s) {
+      const int n = ::epoll_wait(ep_, ev, 64, 5);
+      for (int i = 0; i < n; ++i) handle(*static_cast<Client*>(ev[i].data.ptr), ev[i].events);
+      timers();
+    }
+  }
+
+  const std::vector<std::unique_ptr<Client>>& clients() const { return clients_; }
+  long churnConnects() const { return churn_connects_; }
+  long refused() const { return refused_; }
+
+  void closeAll() {
+    for (auto& c : clients_) drop(*c);
+  }
+
+ private:
+  void open(Client& c) {
+    c.fd = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (c.kind == Kind::kSlowReader) {
+      const int small = 4096;
+      ::setsockopt(c.fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
+    }
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(c.kind == Kind::kGpsd ? gpsd_port_ : port_));
+    ::inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    const int r = ::connect(c.fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    ASSERT_TRUE(r == 0 || errno == EINPROGRESS) << std::strerror(errno);
+    c.connected = false;
+    c.in.clear();
+    epoll_event e{};
+    // Slow readers and idle ones are never read: not registered for input, so they never drain their socket.
+    const bool reads = c.kind != Kind::kSlowReader && c.kind != Kind::kIdle && c.kind != Kind::kPartial;
+    e.events = EPOLLOUT | (reads ? EPOLLIN | EPOLLRDHUP : 0u);
+    e.data.ptr = &c;
+    ::epoll_ctl(ep_, EPOLL_CTL_ADD, c.fd, &e);
+  }
+
+  void drop(Client& c) {
+    if (c.fd < 0) return;
+    ::epoll_ctl(ep_, EPOLL_CTL_DEL, c.fd, nullptr);
+    ::close(c.fd);
+    c.fd = -1;
+  }
+
+  bool send(Client& c, const std::string& s) {
+    return ::send(c.fd, s.data(), s.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(s.size());
+  }
+
+  void onConnected(Client& c) {
+    c.connected = true;
+    epoll_event e{};
+    const bool reads = c.kind != Kind::kSlowReader && c.kind != Kind::kIdle && c.kind != Kind::kPartial;
+    e.events = reads ? EPOLLIN | EPOLLRDHUP : 0u;
+    e.data.ptr = &c;
+    ::epoll_ctl(ep_, EPOLL_CTL_MOD, c.fd, &e);
+    switch (c.kind) {
+      case Kind::kSubscriber:
+      case Kind::kSlowReader: send(c, "{\"request\":\"subscribe\"}\n"); break;
+      case Kind::kHalfClosed:
+        send(c, "{\"request\":\"subscribe\"}\n");
+        ::shutdown(c.fd, SHUT_WR);
+        break;
+      case Kind::kPartial: send(c, "{\"request\":\"po"); break;
+      case Kind::kGpsd: send(c, "?WATCH={\"enable\":true,\"json\":true}\r\n"); break;
+      case Kind::kChurner:
+        ++churn_connects_;
+        c.cycle_mode = static_cast<int>(c.cycles % 3);
+        if (c.cycle_mode == 0) send(c, "{\"request\":\"version\"}\n");  // ask, read the answer, close
+        if (c.cycle_mode == 1) {                                       // ask and vanish without reading
+          send(c, "{\"request\":\"status\"}\n");
+          finishCycle(c);
+        }
+        if (c.cycle_mode == 2) send(c, std::string("\x01\xff garbage {]\n", 14));  // garbage: an error, then close
+        break;
+      case Kind::kPoller:
+      case Kind::kIdle: break;
+    }
+  }
+
+  void finishCycle(Client& c) {
+    ++c.cycles;
+    drop(c);
+    c.next_cycle = nowS() + 0.1;
+  }
+
+  void handle(Client& c, std::uint32_t events) {
+    if (c.fd < 0) return;
+    if (!c.connected) {
+      if (events & (EPOLLERR | EPOLLHUP)) {
+        ADD_FAILURE() << "client " << static_cast<int>(c.kind) << "/" << c.index << " could not connect";
+        drop(c);
+        return;
+      }
+      if (events & EPOLLOUT) onConnected(c);
+      if (c.fd < 0 || !(events & EPOLLIN)) return;
+    }
+    char buf[65536];
+    for (;;) {
+      const ssize_t n = ::recv(c.fd, buf, sizeof buf, 0);
+      if (n > 0) {
+        c.in.append(buf, static_cast<size_t>(n));
+        continue;
+      }
+      if (n == 0) {
+        lines(c);
+        c.closed_by_server = true;
+        if (c.kind == Kind::kChurner) {
+          finishCycle(c);
+        } else {
+          drop(c);
+        }
+        return;
+      }
+      break;  // EAGAIN
+    }
+    lines(c);
+  }
+
+  void lines(Client& c) {
+    size_t start = 0;
+    for (size_t nl; (nl = c.in.find('\n', start)) != std::string::npos; start = nl + 1) {
+      const std::string_view l(c.in.data() + start, nl - start);
+      line(c, l);
+      if (c.fd < 0) return;
+    }
+    c.in.erase(0, start);
+  }
+
+  void line(Client& c, std::string_view l) {
+    switch (c.kind) {
+      case Kind::kSubscriber: {
+        if (l.find("\"type\":\"pose\"") == std::string_view::npos) return;
+        const size_t at = l.find("\"seq\":");
+        if (at == std::string_view::npos) return;
+        const std::uint64_t seq = std::strtoull(std::string(l.substr(at + 6, 24)).c_str(), nullptr, 10);
+        if (c.last_seq != 0 && seq != c.last_seq + 1) ++c.seq_gaps;
+        c.last_seq = seq;
+        if (measuring_) ++c.window_lines;
+        return;
+      }
+      case Kind::kGpsd:
+        if (measuring_ && l.find("\"class\":\"ATT\"") != std::string_view::npos) ++c.window_lines;
+        return;
+      case Kind::kPoller: {
+        if (c.asked_at == 0) return;
+        const double took = nowS() - c.asked_at;
+        c.asked_at = 0;
+        if (l.find("\"type\":\"pose\"") == std::string_view::npos) {
+          ++c.errors;
+        } else if (measuring_) {
+          ++c.answers;
+          c.worst_answer_s = std::max(c.worst_answer_s, took);
+        }
+        return;
+      }
+      case Kind::kChurner:
+        if (l.find("too many clients") != std::string_view::npos) ++refused_;
+        if (c.cycle_mode == 0 && l.find("\"type\":\"version\"") != std::string_view::npos) finishCycle(c);
+        if (c.cycle_mode == 2 && l.find("\"type\":\"error\"") != std::string_view::npos) finishCycle(c);
+        return;
+      default: return;
+    }
+  }
+
+  void timers() {
+    const double t = nowS();
+    for (auto& p : clients_) {
+      Client& c = *p;
+      if (c.kind == Kind::kChurner && c.fd < 0 && t >= c.next_cycle) {
+        open(c);
+        continue;
+      }
+      if (c.kind == Kind::kPoller && c.connected && c.fd >= 0 && c.asked_at == 0 && t >= c.next_ask) {
+        c.asked_at = t;
+        c.next_ask = t + 0.05;  // 20 queries a second each
+        send(c, "{\"request\":\"pose\"}\n");
+      }
+    }
+  }
+
+  int port_, gpsd_port_;
+  int ep_;
+  bool measuring_ = false;
+  long churn_connects_ = 0, refused_ = 0;
+  std::vector<std::unique_ptr<Client>> clients_;
+};
+
+TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
+  const std::string dir = tempDir();
+  DaemonProcess daemon(
+      dir, "calibration: " + std::string(TSATTITUDE_TEST_DATA_DIR) + "/bench-seed1/truth-calibration.yaml" +
+               "\nsource: synthetic\nsynthetic: {frame_rate_hz: " + std::to_string(kFrameRateHz) +
+               "}\nserver: {port: 0, max_clients: " + std::to_string(kProtocolClients + 8) +
+               ", client_buffer_kib: 64}\n"
+               "gpsd: {enabled: true, port: 0, max_clients: " +
+               std::to_string(kCountGpsdWatchers + 4) + ", rate_hz: " + std::to_string(kGpsdRateHz) + "}\n");
+  ASSERT_GT(daemon.port(), 0) << daemon.log();
+  ASSERT_GT(daemon.gpsdPort(), 0) << daemon.log();
+  const int fds_before = openFds(daemon.pid());
+
+  Load load(daemon.port(), daemon.gpsdPort());
+  for (int i = 0; i < kCountSubscribers; ++i) load.add(Kind::kSubscriber, i);
+  for (int i = 0; i < kCountPollers; ++i) load.add(Kind::kPoller, i);
+  for (int i = 0; i < kCountChurners; ++i) load.add(Kind::kChurner, i);
+  for (int i = 0; i < kCountSlowReaders; ++i) load.add(Kind::kSlowReader, i);
+  for (int i = 0; i < kCountIdle; ++i) load.add(Kind::kIdle, i);
+  for (int i = 0; i < kCountPartial; ++i) load.add(Kind::kPartial, i);
+  for (int i = 0; i < kCountHalfClosed; ++i) load.add(Kind::kHalfClosed, i);
+  for (int i = 0; i < kCountGpsdWatchers; ++i) load.add(Kind::kGpsd, i);
+
+  const double t0 = nowS();
+  load.run(t0 + kWarmUpS, false);
+  const long rss_start_kib = residentKib(daemon.pid());
+  const double window_start = nowS();
+  load.run(window_start + kRunS, true);
+  const double window_s = nowS() - window_start;
+  const long rss_end_kib = residentKib(daemon.pid());
+
+  // Well-behaved subscribers: every pose, none missing, at the source's rate (a pose a frame). 0.9 of the nominal
+  // count leaves room for the rate of a loaded 2-core machine's timer, not for lost poses: gaps must be zero.
+  long min_sub = 1L << 40;
+  for (const auto& c : load.clients()) {
+    if (c->kind != Kind::kSubscriber) continue;
+    EXPECT_FALSE(c->closed_by_server) << "subscriber " << c->index << " was dropped";
+    EXPECT_EQ(c->seq_gaps, 0) << "subscriber " << c->index << " missed poses";
+    min_sub = std::min(min_sub, c->window_lines);
+  }
+  EXPECT_GE(min_sub, static_cast<long>(0.9 * kFrameRateHz * window_s)) << "slowest subscriber over " << window_s << " s";
+
+  // Pollers: every query answered with a pose, promptly (1 s: far beyond the daemon's sub-millisecond replies, it
+  // fails only if a stalled client held the loop).
+  long answers = 0;
+  double worst = 0;
+  for (const auto& c : load.clients()) {
+    if (c->kind != Kind::kPoller) continue;
+    EXPECT_EQ(c->errors, 0) << "poller " << c->index;
+    EXPECT_FALSE(c->closed_by_server) << "poller " << c->index;
+    answers += c->answers;
+    worst = std::max(worst, c->worst_answer_s);
+  }
+  EXPECT_GE(answers, static_cast<long>(0.5 * kCountPollers * 20 * window_s));
+  EXPECT_LT(worst, 1.0);
+
+  // gpsd watchers: ATT at the configured rate.
+  for (const auto& c : load.clients()) {
+    if (c->kind == Kind::kGpsd) {
+      EXPECT_GE(c->window_lines, static_cast<long>(0.8 * kGpsdRateHz * window_s)) << "gpsd watcher " << c->index;
+    }
+  }
+
+  // Connect-and-vanish: every cycle served, never refused (the maximum leaves room for them).
+  EXPECT_GE(load.churnConnects(), static_cast<long>(kCountChurners * window_s));  // ≥ 1 a second each
+  EXPECT_EQ(load.refused(), 0);
+
+  // Slow readers were dropped by the daemon (counted in its status, read before anybody drains them), the idle
+  // and half-written stay (they cost a slot, not the loop), half-closed ones are closed by the daemon when it sees
+  // their end of input.
+  {
+    LineClient probe(daemon.port());
+    const auto status = probe.request("{\"request\":\"status\"}");
+    ASSERT_TRUE(status.has_value());
+    EXPECT_EQ((*status)["clients"]["dropped"].get<int>(), kCountSlowReaders);
+  }
+  for (const auto& c : load.clients()) {
+    if (c->kind == Kind::kSlowReader) {
+      EXPECT_TRUE(drainedToEnd(c->fd, 20)) << "slow reader " << c->index << " was not dropped";
+    }
+    if (c->kind == Kind::kIdle || c->kind == Kind::kPartial) {
+      EXPECT_FALSE(c->closed_by_server);
+    }
+    if (c->kind == Kind::kHalfClosed) {
+      EXPECT_TRUE(c->closed_by_server) << "half-closed " << c->index;
+    }
+  }
+
+  // Memory: bounded, not growing with the traffic (the client buffers are bounded at 64 KiB each and reused).
+  std::printf("daemon RSS %ld KiB after warm-up, %ld KiB after %.1f s of load; %ld connect cycles; %ld pose queries\n",
+              rss_start_kib, rss_end_kib, window_s, load.churnConnects(), answers);
+  if (!kSanitized) {
+    EXPECT_LT(rss_end_kib - rss_start_kib, 8 * 1024);
+  }
+
+  // Everybody leaves: the daemon's descriptors return to what it had before the first client.
+  load.closeAll();
+  EXPECT_TRUE(waitFor([&] { return openFds(daemon.pid()) <= fds_before; }, 20))
+      << openFds(daemon.pid()) << " fds open, " << fds_before << " before the load";
+
+  // And it still serves, and stops cleanly (asan: with its leak check at exit).
+  LineClient after(daemon.port());
+  const auto status = after.request("{\"request\":\"status\"}");
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ((*status)["clients"]["dropped"].get<int>(), kCountSlowReaders);
+  EXPECT_EQ(daemon.terminate(), 0) << daemon.log();
+}
+
+}  // namespace
+}  // namespace tsattitude::testing
