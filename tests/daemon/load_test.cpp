@@ -404,8 +404,14 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
   }
 
   // Memory: bounded, not growing with the traffic (the client buffers are bounded at 64 KiB each and reused).
-  std::printf("daemon RSS %ld KiB after warm-up, %ld KiB after %.1f s of load; %ld connect cycles; %ld pose queries\n",
-              rss_start_kib, rss_end_kib, window_s, load.churnConnects(), answers);
+  long min_gpsd = 1L << 40;
+  for (const auto& c : load.clients())
+    if (c->kind == Kind::kGpsd) min_gpsd = std::min(min_gpsd, c->window_lines);
+  std::printf(
+      "over %.1f s: slowest subscriber %.1f poses/s (no gaps); %ld pose queries, slowest answer %.1f ms; slowest gpsd "
+      "watcher %.1f ATT/s; %ld connect-and-vanish cycles; daemon RSS %ld KiB after warm-up, %ld KiB at the end\n",
+      window_s, static_cast<double>(min_sub) / window_s, answers, worst * 1e3,
+      static_cast<double>(min_gpsd) / window_s, load.churnConnects(), rss_start_kib, rss_end_kib);
   if (!kSanitized) {
     EXPECT_LT(rss_end_kib - rss_start_kib, 8 * 1024);
   }
