@@ -26,6 +26,7 @@
 #include "tsattitude/daemon/frame_queue.h"
 #include "tsattitude/daemon/pipeline.h"
 #include "tsattitude/daemon/pose_json.h"
+#include "tsattitude/daemon/requests.h"
 #include "tsattitude/daemon/synthetic.h"
 #include "tsattitude/daemon/tcp_server.h"
 #include "tsattitude/formats/calibration.h"
@@ -397,79 +398,48 @@ void Daemon::Impl::publish(const Pose& pose) {
 }
 
 void Daemon::Impl::onProtocolLine(ClientId id, std::string_view text) {
-  std::string request;
-  nlohmann::json args = nlohmann::json::object();
-  const size_t first = text.find_first_not_of(" \t");
-  if (first == std::string_view::npos) return;  // empty lines are ignored
-  if (text[first] == '{') {
-    args = nlohmann::json::parse(text.begin(), text.end(), nullptr, false);
-    if (args.is_discarded() || !args.is_object()) {
-      server->send(id, errorLine("not valid JSON: expected an object such as {\"request\":\"pose\"}"));
-      return;
-    }
-    auto r = args.find("request");
-    if (r == args.end() || !r->is_string()) {
-      server->send(id, errorLine("missing \"request\" (version, status, pose, history, subscribe, unsubscribe)"));
-      return;
-    }
-    request = r->get<std::string>();
-  } else {
-    // A bare word for people at a terminal: "pose", "history 5", "subscribe 10".
-    std::string_view t = text.substr(first);
-    const size_t sp = t.find(' ');
-    request = std::string(t.substr(0, sp));
-    if (sp != std::string_view::npos) {
-      std::string rest(t.substr(sp + 1));
-      char* end = nullptr;
-      const double v = std::strtod(rest.c_str(), &end);
-      if (end != rest.c_str()) args[request == "history" ? "n" : "max_rate_hz"] = v;
-    }
+  auto parsed = parseProtocolRequest(text);
+  if (!parsed) {
+    server->send(id, errorLine(parsed.message()));
+    return;
   }
-  if (request == "version") {
-    server->send(id, line({{"type", "version"},
-                           {"program", "tsattituded"},
-                           {"version", TSATTITUDE_VERSION},
-                           {"protocol", kProtocolVersion}}));
-  } else if (request == "status") {
-    server->send(id, line(status()));
-  } else if (request == "pose") {
-    server->send(id, latest_pose_line);
-  } else if (request == "history") {
-    auto n = args.find("n");
-    double want = 10;
-    if (n != args.end()) {
-      if (!n->is_number() || n->get<double>() < 1) {
-        server->send(id, errorLine("history: \"n\" must be a positive number"));
-        return;
-      }
-      want = n->get<double>();
+  const ProtocolRequest& req = *parsed;
+  switch (req.kind) {
+    case RequestKind::kEmpty:
+      return;  // empty lines are ignored
+    case RequestKind::kVersion:
+      server->send(id, line({{"type", "version"},
+                             {"program", "tsattituded"},
+                             {"version", TSATTITUDE_VERSION},
+                             {"protocol", kProtocolVersion}}));
+      return;
+    case RequestKind::kStatus:
+      server->send(id, line(status()));
+      return;
+    case RequestKind::kPose:
+      server->send(id, latest_pose_line);
+      return;
+    case RequestKind::kHistory: {
+      const size_t count = static_cast<size_t>(std::min<std::uint64_t>(pipeline->historySize(), req.history_n));
+      nlohmann::json poses = nlohmann::json::array();
+      for (size_t i = count; i-- > 0;) poses.push_back(poseToJson(pipeline->recent(i)));  // oldest first
+      server->send(id, line({{"type", "history"}, {"count", count}, {"poses", std::move(poses)}}));
+      return;
     }
-    const size_t count = std::min(pipeline->historySize(), static_cast<size_t>(std::min(want, 1e9)));
-    nlohmann::json poses = nlohmann::json::array();
-    for (size_t i = count; i-- > 0;) poses.push_back(poseToJson(pipeline->recent(i)));  // oldest first
-    server->send(id, line({{"type", "history"}, {"count", count}, {"poses", std::move(poses)}}));
-  } else if (request == "subscribe") {
-    Subscriber& s = subscribers[id];
-    auto r = args.find("max_rate_hz");
-    nlohmann::json rate = nullptr;
-    s.min_interval_ns = 0;
-    if (r != args.end() && !r->is_null()) {
-      if (!r->is_number() || !(r->get<double>() > 0)) {
-        server->send(id, errorLine("subscribe: \"max_rate_hz\" must be a positive number"));
-        return;
-      }
-      s.min_interval_ns = static_cast<MonoNs>(1e9 / r->get<double>());
-      rate = r->get<double>();
+    case RequestKind::kSubscribe: {
+      Subscriber& s = subscribers[id];
+      s.min_interval_ns = req.min_interval_ns;
+      s.active = true;
+      s.last_sent_ns = 0;
+      nlohmann::json rate = nullptr;
+      if (req.max_rate_hz) rate = *req.max_rate_hz;
+      server->send(id, line({{"type", "subscribed"}, {"max_rate_hz", rate}}));
+      return;
     }
-    s.active = true;
-    s.last_sent_ns = 0;
-    server->send(id, line({{"type", "subscribed"}, {"max_rate_hz", rate}}));
-  } else if (request == "unsubscribe") {
-    subscribers[id].active = false;
-    server->send(id, line({{"type", "unsubscribed"}}));
-  } else {
-    server->send(id, errorLine("unknown request '" + request.substr(0, 64) +
-                               "' (version, status, pose, history, subscribe, unsubscribe)"));
+    case RequestKind::kUnsubscribe:
+      subscribers[id].active = false;
+      server->send(id, line({{"type", "unsubscribed"}}));
+      return;
   }
 }
 
@@ -485,67 +455,32 @@ std::string Daemon::Impl::gpsdDevices() const {
 }
 
 void Daemon::Impl::onGpsdLine(ClientId id, std::string_view text) {
-  // Several commands may share a line: "?WATCH={...};?POLL;".
-  size_t pos = 0;
-  while (pos < text.size()) {
-    while (pos < text.size() && (text[pos] == ';' || text[pos] == ' ')) ++pos;
-    if (pos >= text.size()) break;
-    if (text[pos] != '?') {
-      gpsd->send(id, "{\"class\":\"ERROR\",\"message\":\"Unrecognized request '" +
-                         std::string(text.substr(pos, std::min<size_t>(32, text.size() - pos))) + "'\"}\r\n");
-      return;
-    }
-    size_t end = pos + 1;
-    while (end < text.size() && std::isalpha(static_cast<unsigned char>(text[end]))) ++end;
-    const std::string name(text.substr(pos + 1, end - pos - 1));
-    nlohmann::json args = nlohmann::json::object();
-    if (end < text.size() && text[end] == '=') {
-      // The argument is one JSON object: find its end by brace depth (strings respected).
-      size_t k = end + 1;
-      int depth = 0;
-      bool in_string = false;
-      for (; k < text.size(); ++k) {
-        const char c = text[k];
-        if (in_string) {
-          if (c == '\\') ++k;
-          else if (c == '"') in_string = false;
-        } else if (c == '"') {
-          in_string = true;
-        } else if (c == '{') {
-          ++depth;
-        } else if (c == '}' && --depth == 0) {
-          ++k;
-          break;
-        }
+  for (const GpsdRequest& r : parseGpsdRequests(text)) {
+    switch (r.kind) {
+      case GpsdRequestKind::kWatch: {
+        GpsdClient& g = gpsd_clients[id];
+        g.watching = r.watch_enable;
+        const bool json = r.watch_json.value_or(g.watching);
+        gpsd->send(id, gpsdDevices());
+        gpsd->send(id, std::string("{\"class\":\"WATCH\",\"enable\":") + (g.watching ? "true" : "false") +
+                           ",\"json\":" + (json ? "true" : "false") +
+                           ",\"nmea\":false,\"raw\":0,\"scaled\":false,\"timing\":false,\"split24\":false,"
+                           "\"pps\":false}\r\n");
+        break;
       }
-      args = nlohmann::json::parse(text.substr(end + 1, k - end - 1), nullptr, false);
-      if (args.is_discarded() || !args.is_object()) {
-        gpsd->send(id, "{\"class\":\"ERROR\",\"message\":\"Invalid " + name + " argument\"}\r\n");
-        return;
-      }
-      end = k;
-    }
-    pos = end;
-    if (name == "WATCH") {
-      GpsdClient& g = gpsd_clients[id];
-      auto e = args.find("enable");
-      g.watching = e == args.end() || !e->is_boolean() || *e == true;
-      auto j = args.find("json");
-      const bool json = (j != args.end() && j->is_boolean()) ? (*j == true) : g.watching;
-      gpsd->send(id, gpsdDevices());
-      gpsd->send(id, std::string("{\"class\":\"WATCH\",\"enable\":") + (g.watching ? "true" : "false") +
-                         ",\"json\":" + (json ? "true" : "false") +
-                         ",\"nmea\":false,\"raw\":0,\"scaled\":false,\"timing\":false,\"split24\":false,"
-                         "\"pps\":false}\r\n");
-    } else if (name == "VERSION") {
-      gpsd->send(id, gpsdVersion());
-    } else if (name == "DEVICES") {
-      gpsd->send(id, gpsdDevices());
-    } else if (name == "POLL") {
-      gpsd->send(id, "{\"class\":\"POLL\",\"time\":\"" + isoUtc(wallNowNs(), 3) +
-                         "\",\"active\":1,\"tpv\":[],\"sky\":[]}\r\n");
-    } else {
-      gpsd->send(id, "{\"class\":\"ERROR\",\"message\":\"Unrecognized request '" + name + "'\"}\r\n");
+      case GpsdRequestKind::kVersion:
+        gpsd->send(id, gpsdVersion());
+        break;
+      case GpsdRequestKind::kDevices:
+        gpsd->send(id, gpsdDevices());
+        break;
+      case GpsdRequestKind::kPoll:
+        gpsd->send(id, "{\"class\":\"POLL\",\"time\":\"" + isoUtc(wallNowNs(), 3) +
+                           "\",\"active\":1,\"tpv\":[],\"sky\":[]}\r\n");
+        break;
+      case GpsdRequestKind::kError:
+        gpsd->send(id, gpsdErrorLine(r.message));
+        break;
     }
   }
 }

@@ -8,6 +8,7 @@
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
+#include "yaml_load.h"
 #include "tsattitude/model/rotation.h"
 
 namespace tsattitude::formats {
@@ -68,6 +69,34 @@ class Reader {
     return failed() ? 0 : number(n, join(parent, key));
   }
 
+  // A number that must be >= `min` (a count, a σ, an rms).
+  double atLeast(const YAML::Node& map, const std::string& parent, const char* key, double min) {
+    const double v = number(map, parent, key);
+    if (!failed() && v < min) fail(map[key], join(parent, key), "must be at least " + formatDouble(min) + ", got " +
+                                                                    formatDouble(v));
+    return v;
+  }
+
+  // A whole number within [min, max] (a count, a row).
+  int integer(const YAML::Node& map, const std::string& parent, const char* key, int min, int max) {
+    const double v = number(map, parent, key);
+    if (failed()) return 0;
+    if (v != std::floor(v) || v < min || v > max) {
+      fail(map[key], join(parent, key),
+           "expected a whole number within [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
+               formatDouble(v));
+      return 0;
+    }
+    return static_cast<int>(v);
+  }
+
+  // An rms residual: 0 (none) or at least 1e-12 (so that the weight 1/σ² stays finite).
+  double rms(const YAML::Node& map, const std::string& parent, const char* key) {
+    const double v = atLeast(map, parent, key, 0);
+    if (!failed() && v > 0 && v < 1e-12) fail(map[key], join(parent, key), "must be 0 or at least 1e-12");
+    return v;
+  }
+
   std::string text(const YAML::Node& map, const std::string& parent, const char* key) {
     YAML::Node n = member(map, parent, key, false);
     if (failed() || !n.IsDefined() || n.IsNull()) return {};
@@ -125,16 +154,18 @@ Eigen::Vector3d vector3(Reader& rd, const YAML::Node& map, const std::string& pa
   return rd.failed() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
+// Three σ: none negative.
+Eigen::Vector3d sigma3(Reader& rd, const YAML::Node& map, const std::string& parent, const char* key) {
+  const Eigen::Vector3d v = vector3(rd, map, parent, key);
+  if (!rd.failed() && (v.array() < 0).any()) rd.fail(map[key], Reader::join(parent, key), "a σ cannot be negative");
+  return v;
+}
+
 }  // namespace
 
-Result<Calibration> parseCalibration(const std::string& text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    return makeError(source + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
-                     ": not valid YAML: " + e.msg);
-  }
+namespace {
+
+Result<Calibration> calibrationFromYaml(const YAML::Node& root, const std::string& source) {
   Reader rd(source);
   Calibration c;
   if (!root.IsMap()) return makeError(source + ": expected a YAML map (a tsattitude calibration file)");
@@ -171,15 +202,15 @@ Result<Calibration> parseCalibration(const std::string& text, const std::string&
   if (!rd.failed() && sigma.IsDefined() && !sigma.IsNull()) {
     CalibrationSigma s;
     YAML::Node sc = rd.member(sigma, "sigma", "camera");
-    s.ax = rd.number(sc, "sigma.camera", "ax");
-    s.ay = rd.number(sc, "sigma.camera", "ay");
-    s.u0 = rd.number(sc, "sigma.camera", "u0");
-    s.v0 = rd.number(sc, "sigma.camera", "v0");
-    s.k1 = rd.number(sc, "sigma.camera", "k1");
-    s.k2 = rd.number(sc, "sigma.camera", "k2");
-    s.beam_yaw_rad = rd.number(sigma, "sigma", "beam_yaw_rad");
-    s.camera_from_table_rad = vector3(rd, sigma, "sigma", "camera_from_table_rad");
-    s.inclinometer_from_table_rad = vector3(rd, sigma, "sigma", "inclinometer_from_table_rad");
+    s.ax = rd.atLeast(sc, "sigma.camera", "ax", 0);
+    s.ay = rd.atLeast(sc, "sigma.camera", "ay", 0);
+    s.u0 = rd.atLeast(sc, "sigma.camera", "u0", 0);
+    s.v0 = rd.atLeast(sc, "sigma.camera", "v0", 0);
+    s.k1 = rd.atLeast(sc, "sigma.camera", "k1", 0);
+    s.k2 = rd.atLeast(sc, "sigma.camera", "k2", 0);
+    s.beam_yaw_rad = rd.atLeast(sigma, "sigma", "beam_yaw_rad", 0);
+    s.camera_from_table_rad = sigma3(rd, sigma, "sigma", "camera_from_table_rad");
+    s.inclinometer_from_table_rad = sigma3(rd, sigma, "sigma", "inclinometer_from_table_rad");
     c.sigma = s;
   }
   YAML::Node residuals = rd.member(root, "", "residuals", false);
@@ -187,16 +218,16 @@ Result<Calibration> parseCalibration(const std::string& text, const std::string&
     YAML::Node im = rd.member(residuals, "residuals", "imaging", false);
     if (!rd.failed() && im.IsDefined()) {
       ImagingResiduals r;
-      r.count = static_cast<int>(rd.number(im, "residuals.imaging", "count"));
-      r.rms_px = rd.number(im, "residuals.imaging", "rms_px");
-      r.rms_deg = rd.number(im, "residuals.imaging", "rms_deg");
+      r.count = rd.integer(im, "residuals.imaging", "count", 0, 2147483647);
+      r.rms_px = rd.rms(im, "residuals.imaging", "rms_px");
+      r.rms_deg = rd.rms(im, "residuals.imaging", "rms_deg");
       YAML::Node rejected = rd.member(im, "residuals.imaging", "rejected", false);
       if (!rd.failed() && rejected.IsDefined() && !rejected.IsNull()) {
         if (!rejected.IsSequence()) rd.fail(rejected, "residuals.imaging.rejected", "expected a list");
         for (size_t i = 0; !rd.failed() && i < rejected.size(); ++i) {
           const std::string f = "residuals.imaging.rejected[" + std::to_string(i) + "]";
           RejectedRow row;
-          row.row = static_cast<int>(rd.number(rejected[i], f, "row"));
+          row.row = rd.integer(rejected[i], f, "row", 1, 2147483647);
           row.reason = rd.text(rejected[i], f, "reason");
           r.rejected.push_back(row);
         }
@@ -206,16 +237,28 @@ Result<Calibration> parseCalibration(const std::string& text, const std::string&
     YAML::Node inc = rd.member(residuals, "residuals", "inclinometer", false);
     if (!rd.failed() && inc.IsDefined()) {
       InclinometerResiduals r;
-      r.count = static_cast<int>(rd.number(inc, "residuals.inclinometer", "count"));
-      r.rms_deg = rd.number(inc, "residuals.inclinometer", "rms_deg");
+      r.count = rd.integer(inc, "residuals.inclinometer", "count", 0, 2147483647);
+      r.rms_deg = rd.rms(inc, "residuals.inclinometer", "rms_deg");
       c.inclinometer = r;
     }
   }
   if (!rd.failed() && root["predicted_attitude_sigma_deg"].IsDefined()) {
-    c.predicted_attitude_sigma_deg = vector3(rd, root, "", "predicted_attitude_sigma_deg");
+    c.predicted_attitude_sigma_deg = sigma3(rd, root, "", "predicted_attitude_sigma_deg");
   }
   if (rd.failed()) return makeError(rd.error());
   return c;
+}
+
+}  // namespace
+
+Result<Calibration> parseCalibration(const std::string& text, const std::string& source) {
+  auto loaded = loadYaml(text, source);
+  if (!loaded) return loaded.error();
+  try {
+    return calibrationFromYaml(*loaded, source);
+  } catch (const std::exception& e) {  // a yaml-cpp accessor's exception: a bug here, but never a crash
+    return makeError(source + ": cannot read: " + e.what());
+  }
 }
 
 Result<Calibration> readCalibration(const std::string& path) {
@@ -225,11 +268,26 @@ Result<Calibration> readCalibration(const std::string& path) {
 }
 
 namespace {
+// A YAML double-quoted scalar that reads back as exactly `s`: '"', '\\' and control bytes escaped.
 std::string quoted(const std::string& s) {
+  static const char* kHex = "0123456789abcdef";
   std::string out = "\"";
   for (char ch : s) {
-    if (ch == '"' || ch == '\\') out += '\\';
-    out += ch;
+    const unsigned char u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (ch == '\n') {
+      out += "\\n";
+    } else if (ch == '\t') {
+      out += "\\t";
+    } else if (u < 0x20 || u == 0x7f) {
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    } else {
+      out += ch;
+    }
   }
   return out + "\"";
 }
@@ -247,7 +305,7 @@ std::string rowMajor(const Eigen::Matrix3d& m) {
 std::string formatCalibration(const Calibration& c) {
   std::ostringstream s;
   s << "format: " << kCalibrationFormat << "\n";
-  if (!c.created.empty()) s << "created: " << c.created << "\n";
+  if (!c.created.empty()) s << "created: " << quoted(c.created) << "\n";
   s << "sensor: {serial: " << quoted(c.sensor_serial) << ", camera: " << quoted(c.sensor_camera) << "}\n";
   s << "camera: {ax: " << formatDouble(c.camera.ax) << ", ay: " << formatDouble(c.camera.ay)
     << ", u0: " << formatDouble(c.camera.u0) << ", v0: " << formatDouble(c.camera.v0)

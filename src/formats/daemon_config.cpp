@@ -9,6 +9,7 @@
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
+#include "yaml_load.h"
 
 namespace tsattitude::formats {
 
@@ -52,7 +53,7 @@ class Reader {
   }
 
   void number(const YAML::Node& map, const std::string& parent, const char* key, double* out,
-              double min = -INFINITY, double max = INFINITY) {
+              double min = -HUGE_VAL, double max = HUGE_VAL) {
     if (failed()) return;
     YAML::Node n = map[key];
     if (!n.IsDefined() || n.IsNull()) return;
@@ -158,15 +159,10 @@ void serialDevice(Reader& rd, const YAML::Node& n, const std::string& field, Ser
 
 }  // namespace
 
-Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::string& source,
-                                       const std::string& base_dir) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    return makeError(source + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
-                     ": not valid YAML: " + e.msg);
-  }
+namespace {
+
+Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::string& source,
+                                          const std::string& base_dir) {
   Reader rd(source);
   DaemonConfig c;
   c.path = source;
@@ -289,6 +285,19 @@ Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::strin
   }
   if (rd.failed()) return makeError(rd.error());
   return c;
+}
+
+}  // namespace
+
+Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::string& source,
+                                       const std::string& base_dir) {
+  auto loaded = loadYaml(text, source);
+  if (!loaded) return loaded.error();
+  try {
+    return daemonConfigFromYaml(*loaded, source, base_dir);
+  } catch (const std::exception& e) {  // a yaml-cpp accessor's exception: a bug here, but never a crash
+    return makeError(source + ": cannot read: " + e.what());
+  }
 }
 
 Result<DaemonConfig> readDaemonConfig(const std::string& path) {

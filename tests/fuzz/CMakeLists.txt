@@ -1,13 +1,14 @@
 # libFuzzer targets, one per byte-fed parser (fuzz preset: clang, -fsanitize=fuzzer-no-link,address,undefined).
-# Each is also a ctest test (label "fuzz") that runs it for a short while on its seed corpus in tests/data/fuzz/.
+# Each is also a ctest test (label "fuzz") that runs it for a short while on its seed corpus in tests/data/fuzz/;
+# scripts/fuzz [SECONDS] runs them all for longer.
 if(NOT TSATTITUDE_FUZZ)
   return()
 endif()
 set(TSATTITUDE_FUZZ_SECONDS 10 CACHE STRING "How long each fuzz target runs under ctest")
-set(fuzz_targets geocom_reply_fuzz jewell_ascii_fuzz bcd68_fuzz nivel_fuzz acl_reply_fuzz acl_command_fuzz)
-foreach(target IN LISTS fuzz_targets)
+set(fuzz_targets)
+function(tsattitude_add_fuzz target)
   add_executable(${target} ${target}.cpp)
-  target_link_libraries(${target} PRIVATE tsattitude::sim_devices tsattitude::devices tsattitude_warnings)
+  target_link_libraries(${target} PRIVATE ${ARGN} tsattitude_warnings)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   set(work ${CMAKE_CURRENT_BINARY_DIR}/work/${target})
   file(MAKE_DIRECTORY ${work}/corpus)
@@ -17,6 +18,23 @@ foreach(target IN LISTS fuzz_targets)
                    ${work}/corpus ${CMAKE_SOURCE_DIR}/tests/data/fuzz/${target}
            WORKING_DIRECTORY ${work})
   set_tests_properties(fuzz.${target} PROPERTIES LABELS fuzz TIMEOUT 120)
+  set(fuzz_targets ${fuzz_targets} ${target} PARENT_SCOPE)
+endfunction()
+# Instrument replies and requests.
+foreach(target geocom_reply_fuzz jewell_ascii_fuzz bcd68_fuzz nivel_fuzz acl_reply_fuzz acl_command_fuzz)
+  tsattitude_add_fuzz(${target} tsattitude::sim_devices tsattitude::devices)
+endforeach()
+# The daemon's two TCP ports' requests.
+tsattitude_add_fuzz(protocol_request_fuzz tsattitude::daemon nlohmann_json::nlohmann_json)
+tsattitude_add_fuzz(gpsd_request_fuzz tsattitude::daemon nlohmann_json::nlohmann_json)
+# The files: observations, calibration, daemon configuration.
+tsattitude_add_fuzz(observations_csv_fuzz tsattitude::formats)
+tsattitude_add_fuzz(calibration_yaml_fuzz tsattitude::formats)
+tsattitude_add_fuzz(daemon_config_fuzz tsattitude::formats)
+# scripts/fuzz reads the list of targets from here.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/targets.txt "")
+foreach(target IN LISTS fuzz_targets)
+  file(APPEND ${CMAKE_CURRENT_BINARY_DIR}/targets.txt "${target}\n")
 endforeach()
 # What the fuzz build preset builds: only the fuzz targets, not the whole project a third time.
 add_custom_target(fuzz_all DEPENDS ${fuzz_targets})

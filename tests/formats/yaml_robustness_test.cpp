@@ -1,0 +1,97 @@
+// Bad YAML gives an error naming the file and line, never a crash: deep nesting (yaml-cpp recurses per level;
+// its own guard allows 2000, more than a small thread stack takes) and the inputs the fuzz targets
+// (tests/fuzz/calibration_yaml_fuzz, daemon_config_fuzz) found.
+#include <gtest/gtest.h>
+#include <pthread.h>
+
+#include <functional>
+#include <string>
+
+#include "tsattitude/base/file.h"
+#include "tsattitude/formats/calibration.h"
+#include "tsattitude/formats/daemon_config.h"
+
+namespace tsattitude::formats {
+namespace {
+
+const std::string kData = TSATTITUDE_TEST_DATA_DIR;
+const std::string kSource = TSATTITUDE_SOURCE_DIR;
+
+// Runs `f` on a thread with a 1 MiB stack (a daemon's worker could have less than the main thread's 8 MiB).
+void onSmallStack(const std::function<void()>& f) {
+  pthread_attr_t attr;
+  pthread_attr_init(&attr);
+  pthread_attr_setstacksize(&attr, 1 << 20);
+  pthread_t t;
+  auto* fp = new std::function<void()>(f);
+  ASSERT_EQ(pthread_create(&t, &attr, [](void* p) -> void* {
+              auto* g = static_cast<std::function<void()>*>(p);
+              (*g)();
+              delete g;
+              return nullptr;
+            }, fp), 0);
+  pthread_join(t, nullptr);
+  pthread_attr_destroy(&attr);
+}
+
+std::string repeat(const std::string& s, int n) {
+  std::string out;
+  for (int i = 0; i < n; ++i) out += s;
+  return out;
+}
+
+TEST(YamlRobustness, DeepNestingIsAnErrorNamingTheLine) {
+  const std::string prefix = "format: tsattitude-calibration/1\ncamera:\n";
+  const std::vector<std::string> deep = {
+      prefix + "  ax: " + repeat("[", 1500) + "\n",
+      prefix + "  ax: " + repeat("{a: ", 1500) + "\n",
+      prefix + repeat("- ", 1500) + "x\n",
+  };
+  std::string stairs = prefix;
+  for (int i = 1; i < 1500; ++i) stairs += std::string(static_cast<size_t>(i), ' ') + "a:\n";
+  std::vector<std::string> all = deep;
+  all.push_back(stairs);
+  for (const auto& text : all) {
+    onSmallStack([&] {
+      auto c = parseCalibration(text, "cal.yaml");
+      ASSERT_FALSE(c.ok());
+      EXPECT_EQ(c.message().rfind("cal.yaml:", 0), 0u) << c.message();
+      EXPECT_NE(c.message().find("nested deeper than"), std::string::npos) << c.message();
+      auto d = parseDaemonConfig(text, "d.yaml");
+      ASSERT_FALSE(d.ok());
+      EXPECT_NE(d.message().find("nested deeper than"), std::string::npos) << d.message();
+    });
+  }
+  // The line is the one where the depth is reached.
+  auto c = parseCalibration(deep[0], "cal.yaml");
+  EXPECT_EQ(c.message().rfind("cal.yaml:3:", 0), 0u) << c.message();
+}
+
+TEST(YamlRobustness, BracketsInStringsAndCommentsDoNotCount) {
+  auto text = readFile(kData + "/bench-seed1/truth-calibration.yaml");
+  ASSERT_TRUE(text.ok());
+  const std::string extra = "\n# ]]]]]] [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[\n";
+  auto c = parseCalibration(*text + extra, "cal.yaml");
+  // A comment's openers count (the scan over-counts rather than under-counts), so this is refused...
+  EXPECT_FALSE(c.ok());
+  // ...but real files with quoted brackets and a moderate nesting are read.
+  auto quoted = parseCalibration(*text + "\nsensor: {serial: \"]]]][[[[\", camera: 'it''s [x'}\n", "cal.yaml");
+  ASSERT_TRUE(quoted.ok()) << quoted.message();
+  EXPECT_EQ(quoted->sensor_serial, "]]]][[[[");
+  EXPECT_EQ(quoted->sensor_camera, "it's [x");
+  auto config = readDaemonConfig(kSource + "/config/tsattituded.yaml");
+  EXPECT_TRUE(config.ok()) << config.message();
+}
+
+TEST(YamlRobustness, SyntaxErrorsNameLineAndColumn) {
+  auto c = parseCalibration("format: tsattitude-calibration/1\ncamera: {ax: 1\n", "cal.yaml");
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.message().find("not valid YAML"), std::string::npos) << c.message();
+  EXPECT_EQ(c.message().rfind("cal.yaml:", 0), 0u) << c.message();
+  auto d = parseDaemonConfig("calibration: [\n", "d.yaml");
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.message().find("not valid YAML"), std::string::npos) << d.message();
+}
+
+}  // namespace
+}  // namespace tsattitude::formats

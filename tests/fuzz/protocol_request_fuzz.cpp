@@ -1,0 +1,74 @@
+// The query protocol's request parser (docs/protocol.md) on arbitrary lines, over-long ones included: every
+// error has a non-empty message that JSON can carry; every request has its arguments within the documented
+// ranges; a request written back as JSON parses to the same request.
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <string>
+#include <string_view>
+
+#include "tsattitude/daemon/requests.h"
+
+using namespace tsattitude;
+using daemon::RequestKind;
+
+namespace {
+
+const char* name(RequestKind k) {
+  switch (k) {
+    case RequestKind::kVersion: return "version";
+    case RequestKind::kStatus: return "status";
+    case RequestKind::kPose: return "pose";
+    case RequestKind::kHistory: return "history";
+    case RequestKind::kSubscribe: return "subscribe";
+    case RequestKind::kUnsubscribe: return "unsubscribe";
+    case RequestKind::kEmpty: break;
+  }
+  std::abort();
+}
+
+void check(std::string_view line) {
+  auto r = daemon::parseProtocolRequest(line);
+  if (!r) {
+    if (r.message().empty()) std::abort();
+    (void)nlohmann::json(r.message()).dump();  // strict: throws (a finding) on bytes JSON cannot carry
+    return;
+  }
+  const daemon::ProtocolRequest& q = *r;
+  if (q.kind == RequestKind::kEmpty) {
+    if (line.find_first_not_of(" \t") != std::string_view::npos) std::abort();
+    return;
+  }
+  if (q.history_n < 1 || q.history_n > daemon::kMaxHistoryRequest) std::abort();
+  if (q.max_rate_hz && (!std::isfinite(*q.max_rate_hz) || !(*q.max_rate_hz > 0))) std::abort();
+  if (q.min_interval_ns < 0 || q.min_interval_ns > 1'000'000'000'000'000'000LL) std::abort();
+  if (!q.max_rate_hz && q.min_interval_ns != 0) std::abort();
+  // Round trip through the JSON form.
+  nlohmann::json j{{"request", name(q.kind)}};
+  if (q.kind == RequestKind::kHistory) j["n"] = q.history_n;
+  if (q.kind == RequestKind::kSubscribe && q.max_rate_hz) j["max_rate_hz"] = *q.max_rate_hz;
+  auto again = daemon::parseProtocolRequest(j.dump());
+  if (!again || again->kind != q.kind || again->history_n != q.history_n || again->max_rate_hz != q.max_rate_hz ||
+      again->min_interval_ns != q.min_interval_ns) {
+    std::abort();
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string_view all(reinterpret_cast<const char*>(data), size);
+  // As the server hands them over: each line without its LF and a CR before it.
+  size_t start = 0;
+  while (start <= all.size()) {
+    size_t nl = all.find('\n', start);
+    if (nl == std::string_view::npos) nl = all.size();
+    std::string_view line = all.substr(start, nl - start);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    check(line);
+    start = nl + 1;
+  }
+  check(all);  // the whole input as one (possibly over-long, LF-holding) line
+  return 0;
+}
