@@ -75,7 +75,11 @@ TEST(YamlRobustness, BracketsInStringsAndCommentsDoNotCount) {
   // A comment's openers count (the scan over-counts rather than under-counts), so this is refused...
   EXPECT_FALSE(c.ok());
   // ...but real files with quoted brackets and a moderate nesting are read.
-  auto quoted = parseCalibration(*text + "\nsensor: {serial: \"]]]][[[[\", camera: 'it''s [x'}\n", "cal.yaml");
+  std::string edited = *text;
+  const std::string sensor = "sensor: {serial: \"simulated\", camera: \"simulated 1280x1024, 5.3 um, 12 mm\"}";
+  ASSERT_NE(edited.find(sensor), std::string::npos);
+  edited.replace(edited.find(sensor), sensor.size(), "sensor: {serial: \"]]]][[[[\", camera: 'it''s [x'}");
+  auto quoted = parseCalibration(edited, "cal.yaml");
   ASSERT_TRUE(quoted.ok()) << quoted.message();
   EXPECT_EQ(quoted->sensor_serial, "]]]][[[[");
   EXPECT_EQ(quoted->sensor_camera, "it's [x");
@@ -91,6 +95,51 @@ TEST(YamlRobustness, SyntaxErrorsNameLineAndColumn) {
   auto d = parseDaemonConfig("calibration: [\n", "d.yaml");
   ASSERT_FALSE(d.ok());
   EXPECT_NE(d.message().find("not valid YAML"), std::string::npos) << d.message();
+}
+
+// Found by reading the code for calibration_yaml_fuzz (its seeds tests/data/fuzz/calibration_yaml_fuzz/finding_*).
+TEST(YamlRobustness, CountsSigmasAndRmsAreValidated) {
+  auto text = readFile(kData + "/fuzz/calibration_yaml_fuzz/full");
+  ASSERT_TRUE(text.ok());
+  ASSERT_TRUE(parseCalibration(*text, "cal.yaml").ok());
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string s = *text;
+    EXPECT_NE(s.find(from), std::string::npos) << from;
+    return parseCalibration(s.replace(s.find(from), from.size(), to), "cal.yaml");
+  };
+  // Was: 1e300 cast to int (undefined behaviour).
+  auto big = with("count: 201", "count: 1e300");
+  ASSERT_FALSE(big.ok());
+  EXPECT_NE(big.message().find("residuals.imaging.count: expected a whole number"), std::string::npos)
+      << big.message();
+  EXPECT_FALSE(with("count: 201", "count: -3").ok());
+  EXPECT_FALSE(with("count: 201", "count: 2.5").ok());
+  EXPECT_FALSE(with("row: 17", "row: 0").ok());
+  // Was: accepted, and a weight 1/σ² of infinity followed.
+  auto tiny = with("rms_deg: 0.0025", "rms_deg: 1e-300");
+  ASSERT_FALSE(tiny.ok());
+  EXPECT_NE(tiny.message().find("residuals.inclinometer.rms_deg"), std::string::npos) << tiny.message();
+  EXPECT_TRUE(with("rms_deg: 0.0025", "rms_deg: 0").ok());
+  EXPECT_FALSE(with("ax: 1.2", "ax: -1.2").ok());
+  EXPECT_FALSE(with("[1e-5, 2e-5, 3e-5]", "[1e-5, -2e-5, 3e-5]").ok());
+  EXPECT_FALSE(with("[0.018, 0.0021, 0.0024]", "[0.018, -0.0021, 0.0024]").ok());
+}
+
+// Was: `created` written unquoted and control bytes of the sensor's names written raw, so a written file read back
+// differently (or not at all).
+TEST(YamlRobustness, WrittenTextReadsBackExactly) {
+  auto text = readFile(kData + "/fuzz/calibration_yaml_fuzz/full");
+  ASSERT_TRUE(text.ok());
+  auto c = parseCalibration(*text, "cal.yaml");
+  ASSERT_TRUE(c.ok());
+  c->created = "2026-12-14T10:00:00Z # a: [b";
+  c->sensor_serial = std::string("a\nb\t\"c\\\x01\x7f") + "\xc3\xa9";
+  c->sensor_camera = "' #";
+  auto again = parseCalibration(formatCalibration(*c), "again.yaml");
+  ASSERT_TRUE(again.ok()) << again.message();
+  EXPECT_EQ(again->created, c->created);
+  EXPECT_EQ(again->sensor_serial, c->sensor_serial);
+  EXPECT_EQ(again->sensor_camera, c->sensor_camera);
 }
 
 }  // namespace
