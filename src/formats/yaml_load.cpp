@@ -1,10 +1,6 @@
 #include "yaml_load.h"
 
-#include <pthread.h>
-
 #include <exception>
-#include <optional>
-#include <utility>
 #include <vector>
 
 namespace tsattitude::formats {
@@ -98,12 +94,6 @@ Result<YAML::Node> loadDirectly(const std::string& text, const std::string& sour
   }
 }
 
-struct Job {
-  const std::string* text;
-  const std::string* source;
-  std::optional<Result<YAML::Node>> result;
-};
-
 }  // namespace
 
 Result<YAML::Node> loadYaml(const std::string& text, const std::string& source) {
@@ -112,24 +102,9 @@ Result<YAML::Node> loadYaml(const std::string& text, const std::string& source) 
     return makeError(source + ":" + std::to_string(d.line) + ": YAML nested deeper than " +
                      std::to_string(kMaxYamlDepth) + " levels");
   }
-  // The scan is a heuristic; the guarantee is yaml-cpp's own limit of 2000 levels, reached long before the end
-  // of a stack this size (2000 levels take under 8 MiB even with AddressSanitizer). Only touched pages cost.
-  Job job{&text, &source, std::nullopt};
-  pthread_attr_t attr;
-  pthread_t thread;
-  bool started = pthread_attr_init(&attr) == 0;
-  if (started) {
-    started = pthread_attr_setstacksize(&attr, kParserStackBytes) == 0 &&
-              pthread_create(&thread, &attr, [](void* p) -> void* {
-                auto* j = static_cast<Job*>(p);
-                j->result = loadDirectly(*j->text, *j->source);
-                return nullptr;
-              }, &job) == 0;
-    pthread_attr_destroy(&attr);
-  }
-  if (!started) return loadDirectly(text, source);  // no thread to be had: the scan's bound still holds
-  pthread_join(thread, nullptr);
-  return std::move(*job.result);
+  // The scan is a heuristic; what bounds the recursion in the end is yaml-cpp's own guard (DeepRecursion, a
+  // ParserException, at a few hundred levels in 0.7.0), tested on a 1 MiB stack.
+  return loadDirectly(text, source);
 }
 
 }  // namespace tsattitude::formats

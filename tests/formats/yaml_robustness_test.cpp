@@ -1,6 +1,6 @@
 // Bad YAML gives an error naming the file and line, never a crash: deep nesting (yaml-cpp recurses per level;
-// its own guard allows 2000, more than a small thread stack takes) and the inputs the fuzz targets
-// (tests/fuzz/calibration_yaml_fuzz, daemon_config_fuzz) found.
+// 0.7.0's own guard stops it with an unhelpful "bad file" at line 1), here on a small stack, and the inputs found
+// for the fuzz targets (tests/fuzz/calibration_yaml_fuzz, daemon_config_fuzz).
 #include <gtest/gtest.h>
 #include <pthread.h>
 
@@ -17,7 +17,7 @@ namespace {
 const std::string kData = TSATTITUDE_TEST_DATA_DIR;
 const std::string kSource = TSATTITUDE_SOURCE_DIR;
 
-// Runs `f` on a thread with a 1 MiB stack (a daemon's worker could have less than the main thread's 8 MiB).
+// Runs `f` on a thread with a 1 MiB stack (a worker thread may have far less than the main thread's 8 MiB).
 void onSmallStack(const std::function<void()>& f) {
   pthread_attr_t attr;
   pthread_attr_init(&attr);
