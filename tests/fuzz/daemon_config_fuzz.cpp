@@ -23,7 +23,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!r) {
     const std::string& m = r.message();
     if (m.rfind("fuzz.yaml", 0) != 0 || m.size() <= 11) std::abort();
-    if (m.find(": cannot read: ") != std::string::npos) std::abort();  // an exception the reader let through
+    // An exception the reader let through (only that path starts so: the reader's own messages give the line,
+    // and may quote any text of the input, this string included).
+    if (m.rfind("fuzz.yaml: cannot read: ", 0) == 0) std::abort();
     return 0;
   }
   const formats::DaemonConfig& c = *r;
