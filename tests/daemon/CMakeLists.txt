@@ -21,3 +21,5 @@ tsattitude_add_test(daemon_wall_clock_test SOURCES wall_clock_test.cpp DEPS tsat
   TIMEOUT 120 LABELS fault THREADED)
 target_compile_definitions(daemon_wall_clock_test PRIVATE TSATTITUDE_WALL_SHIFT_LIB="$<TARGET_FILE:wall_clock_shift>")
 add_dependencies(daemon_wall_clock_test tsattituded wall_clock_shift)
+# The two ports' request parsers (also fuzzed: tests/fuzz/protocol_request_fuzz, gpsd_request_fuzz).
+tsattitude_add_test(daemon_requests_test SOURCES requests_test.cpp DEPS tsattitude::daemon nlohmann_json::nlohmann_json)
