@@ -2,6 +2,6 @@
 # tsattitude-calibrate, its tests and the benchmarks link this library (the daemon never does).
 find_package(Ceres REQUIRED)
 tsattitude_add_library(calib
-  SOURCES calibrate.cpp imaging_problem.cpp plan.cpp report.cpp sensor.cpp verify.cpp
+  SOURCES calibrate.cpp imaging_problem.cpp journal.cpp plan.cpp plan_duration.cpp report.cpp sensor.cpp verify.cpp
   DEPS tsattitude::model tsattitude::formats
   PRIVATE_DEPS Ceres::ceres yaml-cpp)

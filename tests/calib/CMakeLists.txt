@@ -9,3 +9,5 @@ tsattitude_add_test(calibrate_cli_test SOURCES calibrate_cli_test.cpp
 add_dependencies(calibrate_cli_test tsattitude-calibrate tsattitude-sim)
 tsattitude_add_test(calib_report_test SOURCES report_test.cpp DEPS tsattitude::base TIMEOUT 300)
 add_dependencies(calib_report_test tsattitude-calibrate)
+tsattitude_add_test(calib_journal_test SOURCES journal_test.cpp plan_duration_test.cpp
+  DEPS tsattitude::calib tsattitude::formats tsattitude::sim_devices)
