@@ -7,6 +7,7 @@
 #include <string>
 
 #include "command.h"
+#include "tsattitude/calib/plan_duration.h"
 #include "sensor_option.h"
 #include "tsattitude/calib/plan.h"
 
@@ -61,6 +62,16 @@ int runPlan(const PlanArgs& a) {
   std::printf("# plan %s: %zu poses (%d imaging, %d with the spot on the sensor; %d inclinometer)\n", p->name.c_str(),
               p->poses.size(), p->imaging_poses, p->imaging_on_sensor, p->inclinometer_poses);
   std::printf("# table travel %.0f deg in this order (%.0f deg row by row)\n", p->travel_deg, p->raster_travel_deg);
+  {
+    std::vector<calib::PlanPose> poses(p->poses.begin(), p->poses.end());
+    const calib::BenchTiming timing;
+    const auto serp = calib::predictDuration(poses, timing);
+    const auto rows = calib::predictDuration(calib::rowByRowOrder(poses), timing);
+    std::printf("# predicted duration %.1f min (moving %.0f s, settling %.0f s, measuring %.0f s; row by row %.1f min)"
+                " at %.0f deg/s, %.0f deg/s2, %.1f s settle, %.1f s a pose\n",
+                serp.total_s() / 60, serp.moving_s, serp.settling_s, serp.measuring_s, rows.total_s() / 60,
+                timing.max_rate_deg_s, timing.max_accel_deg_s2, timing.settle_s, timing.pose_s);
+  }
   std::printf("# predicted 1 sigma: ax %.3f ay %.3f u0 %.3f v0 %.3f px, k1 %.5f k2 %.5f, phi %.2e rad\n",
               s(calib::kParamAx), s(calib::kParamAy), s(calib::kParamU0), s(calib::kParamV0), s(calib::kParamK1),
               s(calib::kParamK2), s(calib::kParamBeamYaw));

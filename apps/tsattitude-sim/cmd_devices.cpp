@@ -1,13 +1,27 @@
-// tsattitude-sim devices [--config SIM.yaml]: starts the simulated total station, inclinometer and rotary table,
-// prints one JSON line naming where each listens, then runs until SIGTERM or SIGINT (the handler only sets a flag).
+// tsattitude-sim devices [--config SIM.yaml] [--bench --seed N --time-scale K --out DIR]: starts the simulated
+// total station, inclinometer and rotary table, prints one JSON line naming where each listens, then runs until
+// SIGTERM or SIGINT (the handler only sets a flag).
+// With --bench the instruments follow the bench physics (sim::BenchWorld: one truth for all of them) and the
+// simulated GigE camera (Aravis's fake camera on 127.0.0.1) shows the spot the true camera model puts at the
+// table's current angles; the JSON line then also names the camera and truth.json (written into --out).
+// --time-scale K (≥ 1) runs the bench K times faster: table rates ×K and accelerations ×K², instrument latencies
+// ÷K, so a test need not wait real motion times (the instruments' noise is unchanged).
 #include <poll.h>
 
+#include <nlohmann/json.hpp>
+
 #include <csignal>
+#include <filesystem>
 #include <iostream>
+#include <memory>
 
 #include "command.h"
+#include "tsattitude/base/file.h"
 #include "tsattitude/base/log.h"
+#include "tsattitude/sim/bench.h"
+#include "tsattitude/sim/bench_world.h"
 #include "tsattitude/sim/devices/instruments.h"
+#include "tsattitude/sim/sim_camera.h"
 
 namespace tsattitude::cli {
 namespace {
@@ -15,34 +29,121 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void onSignal(int) { g_stop = 1; }
 
-std::function<int()> setupDevices(CLI::App& app) {
-  auto config_path = std::make_shared<std::string>();
-  CLI::App* cmd = app.add_subcommand("devices", "simulated instruments speaking their real bytes (pty and TCP)");
-  cmd->add_option("--config", *config_path, "SIM.yaml (keys in docs/simulator.md)")->check(CLI::ExistingFile);
-  return [config_path] {
-    sim::DeviceSimConfig config;
-    if (!config_path->empty()) {
-      auto loaded = sim::loadDeviceSimConfig(*config_path);
-      if (!loaded) {
-        log::error("sim", loaded.message());
-        return 1;
-      }
-      config = *loaded;
+struct DevicesArgs {
+  std::string config_path;
+  bool bench = false;
+  std::uint64_t seed = 1;
+  double time_scale = 1.0;
+  std::string out;
+};
+
+int scaledMs(int ms, double k) { return std::max(0, int(std::lround(ms / k))); }
+
+int runDevices(const DevicesArgs& a) {
+  sim::DeviceSimConfig config;
+  if (!a.config_path.empty()) {
+    auto loaded = sim::loadDeviceSimConfig(a.config_path);
+    if (!loaded) {
+      log::error("sim", loaded.message());
+      return 1;
     }
-    struct sigaction sa{};
-    sa.sa_handler = onSignal;
-    sigaction(SIGTERM, &sa, nullptr);
-    sigaction(SIGINT, &sa, nullptr);
-    sim::SimulatedInstruments instruments(config);
-    if (auto s = instruments.start(); !s) {
+    config = *loaded;
+  }
+  std::unique_ptr<sim::BenchWorld> world;
+  std::string truth_path;
+  if (a.bench) {
+    const double k = a.time_scale;
+    for (auto& l : config.table_limits) {
+      l.max_rate_deg_s *= k;
+      l.max_accel_deg_s2 *= k * k;
+      l.ring_tau_s /= k;
+      l.ring_hz *= k;
+    }
+    config.total_station.measurement_latency_ms = scaledMs(config.total_station.measurement_latency_ms, k);
+    config.total_station.fine_adjust_latency_ms = scaledMs(config.total_station.fine_adjust_latency_ms, k);
+    config.inclinometer.latency_ms = scaledMs(config.inclinometer.latency_ms, k);
+    // Per-seed noise of each instrument, distinct streams.
+    config.total_station.seed = std::uint32_t(a.seed * 3 + 1);
+    config.inclinometer.seed = std::uint32_t(a.seed * 3 + 2);
+    sim::BenchConfig bench;
+    bench.seed = a.seed;
+    auto rec = sim::simulateBench(bench);  // for truth.json (the truth, the noise model, the floor)
+    if (!rec) {
+      log::error("sim", rec.message());
+      return 1;
+    }
+    const std::string out = a.out.empty() ? (std::filesystem::temp_directory_path() / ("tsattitude-bench-" + std::to_string(a.seed))).string() : a.out;
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    truth_path = std::filesystem::absolute(std::filesystem::path(out) / "truth.json").string();
+    if (auto s = writeFileAtomically(truth_path, sim::truthJson(*rec)); !s) {
       log::error("sim", s.message());
       return 1;
     }
+    world = std::make_unique<sim::BenchWorld>(bench.truth);
+  }
+  struct sigaction sa{};
+  sa.sa_handler = onSignal;
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+  sim::SimulatedInstruments instruments(config, world.get());
+  if (auto s = instruments.start(); !s) {
+    log::error("sim", s.message());
+    return 1;
+  }
+  std::unique_ptr<sim::SimCamera> camera;
+  if (a.bench) {
+    sim::SimCameraConfig cc;
+    cc.width = world->truth().width_px;
+    cc.height = world->truth().height_px;
+    cc.seed = a.seed * 3 + 3;
+    sim::BenchWorld* w = world.get();
+    sim::TableMotion* motion = &instruments.tableMotion();
+    auto cam = sim::SimCamera::create(cc, [w, motion](MonoNs t) -> std::optional<sim::SpotTruth> {
+      const auto uv = w->spot(motion->angles(t));
+      if (!uv) return std::nullopt;
+      sim::SpotTruth s;
+      s.u_px = uv->x();
+      s.v_px = uv->y();
+      return s;
+    });
+    if (!cam) {
+      log::error("sim", cam.message());
+      return 1;
+    }
+    camera = std::move(*cam);
+    if (auto s = camera->start(); !s) {
+      log::error("sim", s.message());
+      return 1;
+    }
+  }
+  if (a.bench) {
+    auto j = nlohmann::json::parse(instruments.describeJson());
+    j["camera"] = "aravis:" + camera->address();
+    j["camera_serial"] = camera->config().serial;
+    j["truth"] = truth_path;
+    j["time_scale"] = a.time_scale;
+    j["seed"] = a.seed;
+    std::cout << j.dump() << std::endl;
+  } else {
     std::cout << instruments.describeJson() << std::endl;
-    while (!g_stop) ::poll(nullptr, 0, 100);  // the simulators run on their own threads
-    instruments.stop();
-    return 0;
-  };
+  }
+  while (!g_stop) ::poll(nullptr, 0, 100);  // the simulators run on their own threads
+  if (camera) camera->stop();
+  instruments.stop();
+  return 0;
+}
+
+std::function<int()> setupDevices(CLI::App& app) {
+  auto a = std::make_shared<DevicesArgs>();
+  CLI::App* cmd = app.add_subcommand("devices", "simulated instruments speaking their real bytes (pty and TCP)");
+  cmd->add_option("--config", a->config_path, "SIM.yaml (keys in docs/simulator.md)")->check(CLI::ExistingFile);
+  cmd->add_flag("--bench", a->bench, "the whole virtual bench: instruments and camera following one truth");
+  cmd->add_option("--seed", a->seed, "with --bench: the instruments' noise seed");
+  cmd->add_option("--time-scale", a->time_scale, "with --bench: run K times faster (K >= 1)")
+      ->check(CLI::Range(1.0, 1000.0));
+  cmd->add_option("--out", a->out, "with --bench: folder for truth.json (default /tmp/tsattitude-bench-SEED)");
+  return [a] { return runDevices(*a); };
 }
 
 }  // namespace
