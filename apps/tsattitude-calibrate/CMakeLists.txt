@@ -3,3 +3,5 @@ file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cp
 tsattitude_add_program(tsattitude-calibrate SOURCES main.cpp ${command_sources} DEPS tsattitude_cli)
 target_link_libraries(tsattitude-calibrate PRIVATE tsattitude::calib tsattitude::formats tsattitude::model
                       nlohmann_json::nlohmann_json)
+target_link_libraries(tsattitude-calibrate PRIVATE tsattitude::devices tsattitude::serial tsattitude::camera
+                      tsattitude::spot yaml-cpp)

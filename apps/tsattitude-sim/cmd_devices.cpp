@@ -97,6 +97,7 @@ int runDevices(const DevicesArgs& a) {
     cc.width = world->truth().width_px;
     cc.height = world->truth().height_px;
     cc.seed = a.seed * 3 + 3;
+    cc.mono16 = true;  // the spot (2e5 e⁻, σ 1.5 px: ≈ 14000 e⁻ at its peak) fits Mono16 at 1 e⁻/DN unsaturated
     sim::BenchWorld* w = world.get();
     sim::TableMotion* motion = &instruments.tableMotion();
     auto cam = sim::SimCamera::create(cc, [w, motion](MonoNs t) -> std::optional<sim::SpotTruth> {
