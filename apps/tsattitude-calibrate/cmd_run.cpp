@@ -16,6 +16,7 @@
 #include <iostream>
 #include <random>
 #include <string>
+#include <thread>
 
 #include "command.h"
 #include "sensor_option.h"
@@ -388,9 +389,17 @@ int runBench(const RunArgs& a) {
   devices::AclTable table(std::move(*table_link), std::move(framing));
   auto spec = camera::parseSourceSpec(c.camera);
   if (!spec) return fail(spec.message());
-  auto cam = camera::openFrameSource(*spec);
-  if (!cam) return fail(cam.message());
-  if (auto s = (*cam)->start(); !s) return fail("camera: " + s.message());
+  // A run killed a moment ago still holds the GigE Vision control privilege until its heartbeat times out (3 s by
+  // default), so the camera is retried for up to 15 s before the run gives up.
+  Result<std::unique_ptr<camera::FrameSource>> cam = makeError("camera: not opened");
+  for (auto until = std::chrono::steady_clock::now() + std::chrono::seconds(15);;) {
+    cam = camera::openFrameSource(*spec);
+    Status started = cam ? (*cam)->start() : Status(cam.error());
+    if (started) break;
+    if (std::chrono::steady_clock::now() > until) return fail("camera: " + started.message());
+    cam = makeError("camera: not started");
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
   if (auto s = table.enable(); !s) return fail("table: " + s.message());
   if (auto s = ts.startTracking(); !s) std::fprintf(stderr, "total station: %s (re-acquired at the first pose)\n", s.message().c_str());
 

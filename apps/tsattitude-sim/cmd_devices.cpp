@@ -97,6 +97,7 @@ int runDevices(const DevicesArgs& a) {
     cc.width = world->truth().width_px;
     cc.height = world->truth().height_px;
     cc.seed = a.seed * 3 + 3;
+    cc.frame_rate_hz = 100.0;  // a pose waits for frames exposed after it settled: less waiting
     cc.mono16 = true;  // the spot (2e5 e⁻, σ 1.5 px: ≈ 14000 e⁻ at its peak) fits Mono16 at 1 e⁻/DN unsaturated
     sim::BenchWorld* w = world.get();
     sim::TableMotion* motion = &instruments.tableMotion();
