@@ -67,9 +67,9 @@ int runPlan(const PlanArgs& a) {
     const calib::BenchTiming timing;
     const auto serp = calib::predictDuration(poses, timing);
     const auto rows = calib::predictDuration(calib::rowByRowOrder(poses), timing);
-    std::printf("# predicted duration %.1f min (moving %.0f s, settling %.0f s, measuring %.0f s; row by row %.1f min)"
+    std::printf("# predicted duration %.1f min (moving %.0f s, settling %.0f s, measuring %.0f s; row by row %.1f min, moving %.0f s)"
                 " at %.0f deg/s, %.0f deg/s2, %.1f s settle, %.1f s a pose\n",
-                serp.total_s() / 60, serp.moving_s, serp.settling_s, serp.measuring_s, rows.total_s() / 60,
+                serp.total_s() / 60, serp.moving_s, serp.settling_s, serp.measuring_s, rows.total_s() / 60, rows.moving_s,
                 timing.max_rate_deg_s, timing.max_accel_deg_s2, timing.settle_s, timing.pose_s);
   }
   std::printf("# predicted 1 sigma: ax %.3f ay %.3f u0 %.3f v0 %.3f px, k1 %.5f k2 %.5f, phi %.2e rad\n",

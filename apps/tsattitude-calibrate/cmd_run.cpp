@@ -49,6 +49,7 @@ struct BenchConfigFile {
   int verification_count = 27;
   std::uint64_t seed = 1;
   double settle_tolerance_deg = 0.0003, settle_hold_s = 0.3;
+  int spot_radius_px = 12;  // the spot finder's analysis window half-size (SpotFinderConfig::max_radius_px)
 };
 
 std::string folderOf(const std::string& p) {
@@ -105,6 +106,7 @@ Result<BenchConfigFile> loadBenchConfig(const std::string& path) {
       if (a["settle_timeout_s"]) c.settle_timeout_s = a["settle_timeout_s"].as<double>();
       if (a["settle_tolerance_deg"]) c.settle_tolerance_deg = a["settle_tolerance_deg"].as<double>();
       if (a["settle_hold_s"]) c.settle_hold_s = a["settle_hold_s"].as<double>();
+      if (a["spot_radius_px"]) c.spot_radius_px = a["spot_radius_px"].as<int>();
     }
   } catch (const YAML::Exception& e) {
     return makeError(path + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) + ": " + e.msg);
@@ -170,6 +172,7 @@ class Bench {
       : c_(c), ts_(ts), inc_(inc), table_(table), cam_(cam) {
     spot::SpotFinderConfig sc;
     sc.track = false;
+    sc.max_radius_px = c.spot_radius_px;
     finder_ = std::make_unique<spot::SpotFinder>(sc);
   }
 
@@ -255,7 +258,11 @@ class Bench {
         if (!*f || (*f)->host_timestamp_ns < settled) continue;
         ++seen;
         const auto r = finder_->find((*f)->view());
-        if (r.valid()) us.push_back(r.u_px), vs.push_back(r.v_px);
+        if (r.valid()) {
+          us.push_back(r.u_px), vs.push_back(r.v_px);
+        } else {
+          why = "spot finder: " + r.flagsText();
+        }
       }
       const auto hs = stats(hz), vs_ = stats(v), ds = stats(d), es = stats(eta), ms = stats(mu);
       o.hz_rad = hs.mean, o.v_rad = vs_.mean, o.dist_m = ds.mean, o.eta_rad = es.mean, o.mu_rad = ms.mean;
