@@ -27,7 +27,13 @@ namespace tsattitude::cli {
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
+volatile std::sig_atomic_t g_lose_lock = 0;
+volatile std::sig_atomic_t g_toggle_spot = 0;
 void onSignal(int) { g_stop = 1; }
+// Faults for the bench run's tests, with --bench: SIGUSR1 = the total station loses its lock (once), SIGUSR2 = the
+// spot disappears from the camera's frames / comes back (toggle).
+void onUsr1(int) { g_lose_lock = 1; }
+void onUsr2(int) { g_toggle_spot = 1; }
 
 struct DevicesArgs {
   std::string config_path;
@@ -86,6 +92,12 @@ int runDevices(const DevicesArgs& a) {
   sa.sa_handler = onSignal;
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
+  struct sigaction su1{};
+  su1.sa_handler = onUsr1;
+  sigaction(SIGUSR1, &su1, nullptr);
+  struct sigaction su2{};
+  su2.sa_handler = onUsr2;
+  sigaction(SIGUSR2, &su2, nullptr);
   sim::SimulatedInstruments instruments(config, world.get());
   if (auto s = instruments.start(); !s) {
     log::error("sim", s.message());
@@ -130,7 +142,21 @@ int runDevices(const DevicesArgs& a) {
   } else {
     std::cout << instruments.describeJson() << std::endl;
   }
-  while (!g_stop) ::poll(nullptr, 0, 100);  // the simulators run on their own threads
+  bool spot_hidden = false;
+  while (!g_stop) {
+    ::poll(nullptr, 0, 10);  // the simulators run on their own threads
+    if (g_lose_lock) {
+      g_lose_lock = 0;
+      instruments.totalStation().loseLock();
+      log::info("sim", "fault: the total station lost its lock");
+    }
+    if (g_toggle_spot && world) {
+      g_toggle_spot = 0;
+      spot_hidden = !spot_hidden;
+      world->setSpotHidden(spot_hidden);
+      log::info("sim", spot_hidden ? "fault: the spot is hidden" : "fault: the spot is back");
+    }
+  }
   if (camera) camera->stop();
   instruments.stop();
   return 0;

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 
+#include "tsattitude/base/file.h"
 #include "tsattitude/calib/journal.h"
 
 namespace {
@@ -73,6 +74,33 @@ TEST(BenchRun, InterruptedBySigkillAndResumedTakesEveryPoseOnceAndCalibrates) {
   EXPECT_EQ(poses.size(), 234u + 27u);
   expectWithinThreeSigma(j["calibration"], j["truth"]);
   EXPECT_TRUE(fs::exists(j["report"].get<std::string>()));
+}
+
+// Faults the virtual bench injects mid-run (scripts/bench-demo --faults): the total station loses its lock after 30
+// poses, the spot vanishes for about three poses after 60. The run survives both: the lock is regained with
+// FineAdjust + LockIn and the pose taken again (journalled `relocked|retried`), the spotless poses are journalled as
+// failed with their reason, the report lists them, and the calibration still meets the truth within 3σ.
+TEST(BenchRun, SurvivesALostLockAndAMissingSpotAndJournalsBoth) {
+  const fs::path out = fs::temp_directory_path() / "tsattitude-bench-run-test-faults";
+  const auto j = lastJsonLine(run(demo("--seed 6 --faults", out)));
+  ASSERT_TRUE(j.contains("calibration")) << "see " << out.string() << ".log";
+  auto rows = tsattitude::calib::readJournal(j["journal"].get<std::string>());
+  ASSERT_TRUE(rows.ok()) << rows.message();
+  EXPECT_EQ(rows->size(), 234u + 27u);
+  int relocked = 0, hidden = 0;
+  for (const auto& r : *rows) {
+    if (r.flags.find("relocked") != std::string::npos && !r.failed()) ++relocked;
+    // The spot hidden between journal rows 60 and 63 (plan poses 60…66 with the signal's latency).
+    if (r.failed() && r.pose >= 60 && r.pose <= 70 && r.reason.find("no spot") != std::string::npos) ++hidden;
+  }
+  EXPECT_GE(relocked, 1);
+  EXPECT_GE(hidden, 1);
+  auto report = tsattitude::readFile(j["report"].get<std::string>());
+  ASSERT_TRUE(report.ok()) << report.message();
+  const std::string& html = *report;
+  EXPECT_NE(html.find("Bench run faults"), std::string::npos);
+  EXPECT_NE(html.find("relocked"), std::string::npos);
+  expectWithinThreeSigma(j["calibration"], j["truth"]);
 }
 
 }  // namespace
