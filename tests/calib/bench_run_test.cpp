@@ -57,7 +57,7 @@ void expectWithinThreeSigma(const std::string& calibration, const std::string& t
 
 std::string demo(const std::string& args, const fs::path& out) {
   fs::remove_all(out);
-  return std::string(TSATTITUDE_SOURCE_DIR) + "/scripts/bench-demo --no-build --time-scale 20 --out " + out.string() +
+  return std::string(TSATTITUDE_SOURCE_DIR) + "/scripts/bench-demo --no-build --bin " + std::string(TSATTITUDE_BIN_DIR) + " --time-scale 20 --out " + out.string() +
          " " + args + " 2>" + out.string() + ".log";
 }
 
