@@ -178,6 +178,7 @@ class Bench {
 
   // Error: the run cannot go on (the table will not move). A failed pose is a row with flags "failed".
   Result<calib::JournalRow> take(const Pose& p) {
+    last_inclinometer_silent_ = false;
     calib::JournalRow row;
     row.pose = p.index;
     auto& o = row.observation;
@@ -229,12 +230,14 @@ class Bench {
       // Steady inclinometer.
       std::vector<double> eta, mu;
       steady = false;
-      for (int t = 0; t < c_.steady_tries && !steady; ++t) {
+      bool silent = false;  // no reply: the sensor is silent, further tries would only wait their timeouts
+      for (int t = 0; t < c_.steady_tries && !steady && !silent; ++t) {
         eta.clear(), mu.clear();
         for (int k = 0; k < c_.inclinometer_samples; ++k) {
           auto s = inc_.read();
           if (!s) {
             why = s.message();
+            silent = why.find("no reply") != std::string::npos;
             break;
           }
           eta.push_back(s->x_rad), mu.push_back(s->y_rad);
@@ -243,7 +246,11 @@ class Bench {
         steady = stats(eta).spread <= c_.inclinometer_window_rad && stats(mu).spread <= c_.inclinometer_window_rad;
         if (!steady) why = "readings not steady";
       }
-      if (!steady) return fail("inclinometer: " + why);
+      if (!steady) {
+        last_inclinometer_silent_ = silent;
+        return fail("inclinometer: " + why);
+      }
+      last_inclinometer_silent_ = false;
       // Frames exposed after the table settled.
       const MonoNs settled = monotonicNowNs();
       std::vector<double> us, vs;
@@ -295,6 +302,8 @@ class Bench {
     }
     return fail("lock not regained after " + std::to_string(c_.pose_tries) + " tries");
   }
+  // Whether the last take() failed because the inclinometer did not answer at all.
+  bool inclinometerSilent() const { return last_inclinometer_silent_; }
 
  private:
   Status move(const calib::PlanPose& p) {
@@ -328,7 +337,12 @@ class Bench {
   devices::AclTable& table_;
   camera::FrameSource& cam_;
   std::unique_ptr<spot::SpotFinder> finder_;
+  bool last_inclinometer_silent_ = false;
 };
+
+// A silent inclinometer fails a pose (journalled with its reason); silent at this many poses in a row, the run ends
+// with a message instead of failing every pose that is left (that last pose is not journalled: --resume takes it).
+constexpr int kSilentPosesToStop = 3;
 
 int fail(const std::string& message) {
   std::cerr << "tsattitude-calibrate run: " << message << "\n";
@@ -413,7 +427,7 @@ int runBench(const RunArgs& a) {
   Bench bench(c, ts, inc, table, **cam);
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   const auto t0 = std::chrono::steady_clock::now();
-  int done = 0, todo = 0, faults = 0;
+  int done = 0, todo = 0, faults = 0, silent_poses = 0;
   for (const auto& r : journal->rows()) faults += r.failed() ? 1 : 0;
   for (const auto& p : poses) todo += taken.count(p.index) ? 0 : 1;
   int k = 0;
@@ -426,7 +440,19 @@ int runBench(const RunArgs& a) {
       return fail("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": " + row.message() +
                   " — the journal " + c.journal + " keeps every pose taken; fix the bench and run again with --resume");
     }
-    if (auto s = journal->append(*row); !s) return fail(s.message());
+    silent_poses = bench.inclinometerSilent() ? silent_poses + 1 : 0;
+    if (silent_poses >= kSilentPosesToStop) {
+      (void)(*cam)->stop();
+      return fail("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": the inclinometer (" +
+                  c.inclinometer_port + ") is silent at " + std::to_string(silent_poses) + " poses in a row (" +
+                  row->reason + ") — the journal " + c.journal +
+                  " keeps every pose taken; check its cable and power and run again with --resume");
+    }
+    if (auto s = journal->append(*row); !s) {
+      (void)(*cam)->stop();
+      return fail("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": " + s.message() +
+                  " — the run stops; the journal keeps every pose taken before; free space and run again with --resume");
+    }
     ++done;
     if (row->failed()) ++faults;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

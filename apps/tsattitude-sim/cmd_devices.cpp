@@ -6,11 +6,22 @@
 // table's current angles; the JSON line then also names the camera and truth.json (written into --out).
 // --time-scale K (≥ 1) runs the bench K times faster: table rates ×K and accelerations ×K², instrument latencies
 // ÷K, so a test need not wait real motion times (the instruments' noise is unchanged).
+// With --bench every instrument's noise is pose-keyed (sim/devices/keyed_noise.h): a function of (seed, the table's
+// demanded angles, the reading's index since the table was commanded there; for the camera, the frame's index since
+// the table's profile completed), so the same seed gives the same readings at a pose whatever happened before.
+// --control FIFO: a named pipe the simulator creates and reads fault commands from, one a line (docs/simulator.md):
+//   lock-lost | spot-hidden | spot-shown | interlock-open (held open) | interlock-trip (momentary) |
+//   interlock-release | inclinometer-silent | inclinometer-back
+#include <fcntl.h>
 #include <poll.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
+#include <cerrno>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -18,9 +29,12 @@
 #include "command.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/log.h"
+#include "tsattitude/base/parse.h"
+#include "tsattitude/base/unique_fd.h"
 #include "tsattitude/sim/bench.h"
 #include "tsattitude/sim/bench_world.h"
 #include "tsattitude/sim/devices/instruments.h"
+#include "tsattitude/sim/devices/keyed_noise.h"
 #include "tsattitude/sim/sim_camera.h"
 
 namespace tsattitude::cli {
@@ -41,6 +55,7 @@ struct DevicesArgs {
   std::uint64_t seed = 1;
   double time_scale = 1.0;
   std::string out;
+  std::string control;
 };
 
 int scaledMs(int ms, double k) { return std::max(0, int(std::lround(ms / k))); }
@@ -71,6 +86,8 @@ int runDevices(const DevicesArgs& a) {
     // Per-seed noise of each instrument, distinct streams.
     config.total_station.seed = std::uint32_t(a.seed * 3 + 1);
     config.inclinometer.seed = std::uint32_t(a.seed * 3 + 2);
+    config.total_station.pose_keyed_noise = true;
+    config.inclinometer.pose_keyed_noise = true;
     sim::BenchConfig bench;
     bench.seed = a.seed;
     auto rec = sim::simulateBench(bench);  // for truth.json (the truth, the noise model, the floor)
@@ -126,6 +143,20 @@ int runDevices(const DevicesArgs& a) {
       return 1;
     }
     camera = std::move(*cam);
+    // The frame's noise: keyed by the pose and the frame's index since the table's profile completed there (runs on
+    // the fake camera's thread only, so the count needs no lock).
+    struct FrameCount {
+      std::uint64_t epoch = ~std::uint64_t{0};
+      std::uint64_t index = 0;
+    };
+    auto count = std::make_shared<FrameCount>();
+    const std::uint64_t seed = a.seed;
+    camera->setNoiseSeedFunction([motion, count, seed](MonoNs t) -> std::optional<std::uint64_t> {
+      const auto d = motion->demand(t);
+      if (d.epoch != count->epoch) count->epoch = d.epoch, count->index = 0;
+      if (!d.complete) return std::nullopt;
+      return sim::poseNoiseKey(seed, d.angles, 3, count->index++);
+    });
     if (auto s = camera->start(); !s) {
       log::error("sim", s.message());
       return 1;
@@ -142,8 +173,56 @@ int runDevices(const DevicesArgs& a) {
   } else {
     std::cout << instruments.describeJson() << std::endl;
   }
+  // The control FIFO (opened read-write so that a writer closing it never gives EOF).
+  UniqueFd control;
+  std::string control_buffer;
+  if (!a.control.empty()) {
+    ::unlink(a.control.c_str());
+    if (::mkfifo(a.control.c_str(), 0600) != 0) {
+      log::error("sim", a.control + ": mkfifo: " + std::strerror(errno));
+      return 1;
+    }
+    control.reset(::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC));
+    if (!control.valid()) {
+      log::error("sim", a.control + ": open: " + std::strerror(errno));
+      return 1;
+    }
+  }
+  auto command = [&](const std::string& c) {
+    if (c == "lock-lost") {
+      instruments.totalStation().loseLock();
+    } else if (c == "spot-hidden" && world) {
+      world->setSpotHidden(true);
+    } else if (c == "spot-shown" && world) {
+      world->setSpotHidden(false);
+    } else if (c == "interlock-open") {
+      instruments.table().holdInterlockOpen(true);
+    } else if (c == "interlock-trip") {
+      instruments.table().tripInterlock();
+    } else if (c == "interlock-release") {
+      instruments.table().holdInterlockOpen(false);
+    } else if (c == "inclinometer-silent") {
+      instruments.inclinometer().setSilent(true);
+    } else if (c == "inclinometer-back") {
+      instruments.inclinometer().setSilent(false);
+    } else {
+      log::warning("sim", a.control + ": unknown command '" + c + "'");
+      return;
+    }
+    log::info("sim", "fault: " + c);
+  };
   bool spot_hidden = false;
   while (!g_stop) {
+    if (control.valid()) {
+      char buf[256];
+      ssize_t got;
+      while ((got = ::read(control.get(), buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
+      for (size_t nl; (nl = control_buffer.find('\n')) != std::string::npos;) {
+        std::string line(trim(std::string_view(control_buffer).substr(0, nl)));
+        control_buffer.erase(0, nl + 1);
+        if (!line.empty()) command(line);
+      }
+    }
     ::poll(nullptr, 0, 10);  // the simulators run on their own threads
     if (g_lose_lock) {
       g_lose_lock = 0;
@@ -159,6 +238,7 @@ int runDevices(const DevicesArgs& a) {
   }
   if (camera) camera->stop();
   instruments.stop();
+  if (!a.control.empty()) ::unlink(a.control.c_str());
   return 0;
 }
 
@@ -170,6 +250,7 @@ std::function<int()> setupDevices(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "with --bench: the instruments' noise seed");
   cmd->add_option("--time-scale", a->time_scale, "with --bench: run K times faster (K >= 1)")
       ->check(CLI::Range(1.0, 1000.0));
+  cmd->add_option("--control", a->control, "a FIFO to create and read fault commands from (docs/simulator.md)");
   cmd->add_option("--out", a->out, "with --bench: folder for truth.json (default /tmp/tsattitude-bench-SEED)");
   return [a] { return runDevices(*a); };
 }

@@ -36,11 +36,15 @@ Status writeAll(int fd, const std::string& text, const std::string& path) {
     const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
-      return makeError("journal " + path + ": write: " + std::strerror(errno));
+      const int e = errno;
+      return makeError("journal " + path + ": write: " + std::strerror(e) + " (errno " + std::to_string(e) + ")");
     }
     done += size_t(n);
   }
-  if (::fsync(fd) != 0) return makeError("journal " + path + ": fsync: " + std::strerror(errno));
+  if (::fsync(fd) != 0) {
+    const int e = errno;
+    return makeError("journal " + path + ": fsync: " + std::strerror(e) + " (errno " + std::to_string(e) + ")");
+  }
   return {};
 }
 
@@ -169,7 +173,14 @@ Result<Journal> Journal::resume(const std::string& path, const JournalHeader& he
 }
 
 Status Journal::append(const JournalRow& row) {
-  if (auto s = writeAll(fd_.get(), formatJournalRow(row) + "\n", path_); !s) return s;
+  // A write or fsync that fails (disk full: ENOSPC; a file-size limit: EFBIG) may leave part of the line; cut the
+  // file back to the last complete row so that it stays readable (resume would drop a torn line anyway).
+  struct stat st{};
+  const bool sized = ::fstat(fd_.get(), &st) == 0;
+  if (auto s = writeAll(fd_.get(), formatJournalRow(row) + "\n", path_); !s) {
+    if (sized && ::ftruncate(fd_.get(), st.st_size) == 0) (void)::fsync(fd_.get());
+    return s;
+  }
   rows_.push_back(row);
   return {};
 }

@@ -78,6 +78,12 @@ class SimCamera {
   SimCamera(const SimCamera&) = delete;
   SimCamera& operator=(const SimCamera&) = delete;
 
+  // Optional, before start(): the seed of each frame's noise around the spot (called on the fake camera's thread
+  // with the frame's render time; nullopt: the camera's own running count). The virtual bench keys it by the pose
+  // and the frame's index since the table arrived, so that the same pose shows the same noise whatever came before.
+  using NoiseSeedFunction = std::function<std::optional<std::uint64_t>(MonoNs render_time_ns)>;
+  void setNoiseSeedFunction(NoiseSeedFunction f);
+
   Status start();  // appear on the network (GVCP on interface_address:3956)
   void stop();     // vanish
   bool running() const;

@@ -18,6 +18,7 @@ namespace tsattitude::sim {
 struct SimCamera::Impl {
   SimCameraConfig config;
   TruthFunction truth;
+  SimCamera::NoiseSeedFunction noise_seed_fn;
   ArvGvFakeCamera* gv_camera = nullptr;
 
   // Rendering state, touched only on the fake camera's thread (and by start() before it runs).
@@ -112,6 +113,7 @@ struct SimCamera::Impl {
     std::memcpy(data, bank[b].data(), bank[b].size());
     int saturated = bank_saturated[b];
 
+    const std::optional<std::uint64_t> noise_seed = noise_seed_fn ? noise_seed_fn(now) : std::nullopt;
     std::optional<SpotTruth> spot = truth ? truth(now) : std::nullopt;
     if (spot) {
       // The window around the spot gets fresh noise from the shared renderer (sim/spot_render.h), in DN.
@@ -130,7 +132,7 @@ struct SimCamera::Impl {
         noise.background_dn = config.background_e * scale * dn_per_e;
         noise.read_noise_dn = config.read_noise_e * dn_per_e;
         noise.gain_dn_per_e = dn_per_e;
-        noise.seed = config.seed * 0x9e3779b97f4a7c15ULL + frames.load();
+        noise.seed = noise_seed ? *noise_seed : config.seed * 0x9e3779b97f4a7c15ULL + frames.load();
         spots.resize(1);
         spots[0] = sim::RenderedSpot{spot->u_px - u0, spot->v_px - v0, spot->sigma_px, spot->sigma_px,
                                      spot->signal_e * scale * dn_per_e};
@@ -163,6 +165,8 @@ struct SimCamera::Impl {
 };
 
 SimCamera::SimCamera(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+void SimCamera::setNoiseSeedFunction(NoiseSeedFunction f) { impl_->noise_seed_fn = std::move(f); }
 
 SimCamera::~SimCamera() { stop(); }
 

@@ -12,7 +12,7 @@ using devices::formatGeoComReply;
 
 GeoComSimulator::GeoComSimulator(GeoComSimConfig config, const InstrumentWorld& world, TableMotion& table)
     : SimulatorBase("geocom-sim", config.seed), config_(std::move(config)), world_(world), table_(table),
-      boot_ns_(monotonicNowNs()) {}
+      boot_ns_(monotonicNowNs()), keyed_(config_.seed, 1) {}
 
 void GeoComSimulator::injectReturnCode(int rpc, int rc, int count, bool as_com) {
   std::lock_guard<std::mutex> lock(inject_mutex_);
@@ -77,10 +77,8 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
 
   TableAngles table = table_.angles(now);
   StationTruth truth = world_.station(table, now);
-  std::normal_distribution<double> angle_noise(0.0, config_.angle_noise_rad);
-  std::normal_distribution<double> dist_noise(0.0, config_.distance_noise_m);
-  auto hz = [&] { return encodeGeoComDouble(truth.hz_rad + angle_noise(rng())); };
-  auto v = [&] { return encodeGeoComDouble(truth.v_rad + angle_noise(rng())); };
+  auto hz = [&] { return encodeGeoComDouble(truth.hz_rad + config_.angle_noise_rad * noise(now)); };
+  auto v = [&] { return encodeGeoComDouble(truth.v_rad + config_.angle_noise_rad * noise(now)); };
 
   switch (rpc) {
     case 0: send(0, {}); return;
@@ -143,7 +141,7 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
       if (!distance_valid_ || tracking_lost) {
         return send(1285, {hz(), v(), "0"}, config_.measurement_latency_ms);
       }
-      return send(0, {hz(), v(), encodeGeoComDouble(truth.slope_distance_m + dist_noise(rng()), 5)},
+      return send(0, {hz(), v(), encodeGeoComDouble(truth.slope_distance_m + config_.distance_noise_m * noise(now), 5)},
                   config_.measurement_latency_ms);
     }
     case 9037: {

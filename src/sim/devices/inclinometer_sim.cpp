@@ -16,7 +16,7 @@ constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 InclinometerSimulator::InclinometerSimulator(InclinometerSimConfig config, const InstrumentWorld& world,
                                              TableMotion& table)
     : SimulatorBase("inclinometer-sim", config.seed), config_(std::move(config)), world_(world), table_(table),
-      xdr_(config_.xdr) {}
+      xdr_(config_.xdr), keyed_(config_.seed, 2) {}
 
 void InclinometerSimulator::injectDeviceError(std::string text) {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -31,7 +31,10 @@ void InclinometerSimulator::setOffsetDeg(double x_deg, double y_deg) {
 
 void InclinometerSimulator::reading(MonoNs now, double* x_deg, double* y_deg, double* t_c) {
   InclinationTruth truth = world_.inclination(table_.angles(now), now);
-  std::normal_distribution<double> noise(0.0, config_.noise_deg);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  auto noise = [&](std::mt19937& r) {
+    return config_.noise_deg * (config_.pose_keyed_noise ? keyed_.next(table_, now) : gauss(r));
+  };
   double ox, oy;
   {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -58,6 +58,12 @@ AclTableSimulator::AclTableSimulator(AclTableSimConfig config, TableMotion& tabl
   if (!framing_) framing_ = std::make_unique<devices::AclLineFraming>();
 }
 
+void AclTableSimulator::holdInterlockOpen(bool held) {
+  if (held) tripInterlock();
+  std::lock_guard<std::mutex> lock(mutex_);
+  interlock_held_open_ = held;
+}
+
 void AclTableSimulator::tripInterlock() {
   std::lock_guard<std::mutex> lock(mutex_);
   MonoNs now = monotonicNowNs();
@@ -135,7 +141,7 @@ devices::AclReply AclTableSimulator::execute(std::string_view message, MonoNs no
         continue;
       }
       for (int a : axes) {
-        interlock_closed_[static_cast<size_t>(a - 1)] = leaf == "Close";
+        interlock_closed_[static_cast<size_t>(a - 1)] = leaf == "Close" && !interlock_held_open_;
         if (leaf == "Open") {
           mode_[static_cast<size_t>(a - 1)] = 'O';
           table_.setPosition(a, table_.axis(a, now).position_deg, now);

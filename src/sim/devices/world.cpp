@@ -62,6 +62,17 @@ void TableMotion::setDemand(int axis, double position_deg, MonoNs now) {
   AxisState& a = axes_[static_cast<size_t>(std::clamp(axis, 1, 3) - 1)];
   a.demand_deg = position_deg;
   a.profile_complete = a.position_deg == position_deg && a.rate_deg_s == 0;
+  ++epoch_;
+}
+
+TableMotion::Demand TableMotion::demand(MonoNs now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  advance(now);
+  Demand d;
+  d.angles = TableAngles{axes_[0].demand_deg, axes_[1].demand_deg, axes_[2].demand_deg};
+  d.epoch = epoch_;
+  d.complete = axes_[0].profile_complete && axes_[1].profile_complete && axes_[2].profile_complete;
+  return d;
 }
 
 AxisLimits TableMotion::limits(int axis) {
@@ -80,6 +91,7 @@ void TableMotion::setPosition(int axis, double position_deg, MonoNs now) {
   AxisState& a = axes_[static_cast<size_t>(std::clamp(axis, 1, 3) - 1)];
   a = AxisState{};
   a.position_deg = a.demand_deg = position_deg;
+  ++epoch_;
 }
 
 TableMotion::AxisState TableMotion::reported(size_t i) const {

@@ -13,9 +13,11 @@
 #include <atomic>
 #include <map>
 #include <mutex>
+#include <random>
 #include <string>
 
 #include "tsattitude/serial/splitters.h"
+#include "tsattitude/sim/devices/keyed_noise.h"
 #include "tsattitude/sim/devices/simulator.h"
 #include "tsattitude/sim/devices/world.h"
 
@@ -29,6 +31,9 @@ struct GeoComSimConfig {
   int measurement_latency_ms = 20;
   int fine_adjust_latency_ms = 300;
   std::uint32_t seed = 1;
+  // true: the noise is a function of (seed, the table's demanded angles, the draw's index since the last demand)
+  // (sim/devices/keyed_noise.h), so the same pose read the same way gives the same numbers (the virtual bench).
+  bool pose_keyed_noise = false;
 };
 
 class GeoComSimulator final : public SimulatorBase {
@@ -69,6 +74,10 @@ class GeoComSimulator final : public SimulatorBase {
     bool as_com;
   };
   std::map<int, Injection> injections_;
+  PoseKeyedNoise keyed_;
+  double noise(MonoNs now) {
+    return config_.pose_keyed_noise ? keyed_.next(table_, now) : std::normal_distribution<double>(0.0, 1.0)(rng());
+  }
 };
 
 }  // namespace tsattitude::sim

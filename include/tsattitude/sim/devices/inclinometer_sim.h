@@ -14,6 +14,7 @@
 
 #include "tsattitude/devices/inclinometer_codecs.h"
 #include "tsattitude/serial/splitters.h"
+#include "tsattitude/sim/devices/keyed_noise.h"
 #include "tsattitude/sim/devices/simulator.h"
 #include "tsattitude/sim/devices/world.h"
 
@@ -31,6 +32,7 @@ struct InclinometerSimConfig {
   std::uint8_t address = 0x00;
   int latency_ms = 10;
   std::uint32_t seed = 2;
+  bool pose_keyed_noise = false;  // as GeoComSimConfig::pose_keyed_noise (sim/devices/keyed_noise.h)
 };
 
 class InclinometerSimulator final : public SimulatorBase {
@@ -60,6 +62,7 @@ class InclinometerSimulator final : public SimulatorBase {
   serial::FrameSplitter frames_{serial::FrameSplitter::Config{devices::kBcd68Sync, 1, 1, 5, 32}};
   devices::NivelSplitter nivel_{128};
   bool xdr_;
+  PoseKeyedNoise keyed_;
   std::mutex mutex_;
   std::string pending_error_;
   double offset_x_deg_ = 0, offset_y_deg_ = 0;

@@ -38,6 +38,9 @@ class AclTableSimulator final : public SimulatorBase {
   ~AclTableSimulator() override { stop(); }
   // The interlock opens on every axis (an emergency stop): axes hold where they are.
   void tripInterlock();
+  // held: the interlock opens on every axis and stays open (a door switch or an emergency stop still pressed):
+  // :Interlock:Close is ignored until released with holdInterlockOpen(false).
+  void holdInterlockOpen(bool held);
   // For tests and the fuzzer: execute one message and return the reply (also what goes out on the wire).
   devices::AclReply execute(std::string_view message, MonoNs now);
 
@@ -53,6 +56,7 @@ class AclTableSimulator final : public SimulatorBase {
   std::mutex mutex_;
   std::array<bool, 3> interlock_closed_{};
   std::array<char, 3> mode_{{'O', 'O', 'O'}};
+  bool interlock_held_open_ = false;
 };
 
 }  // namespace tsattitude::sim

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <mutex>
 
 #include "tsattitude/base/clock.h"
@@ -92,6 +93,14 @@ class TableMotion {
   TableAngles angles(MonoNs now);
   // Sets the position directly (tests, bench start-up).
   void setPosition(int axis, double position_deg, MonoNs now);
+  // The demanded angles, a counter of demands given (setDemand/setPosition on any axis; pose-keyed noise restarts
+  // its index when it changes) and whether every axis has completed its profile.
+  struct Demand {
+    TableAngles angles;
+    std::uint64_t epoch = 0;
+    bool complete = true;
+  };
+  Demand demand(MonoNs now);
 
  private:
   void advance(MonoNs now);
@@ -100,6 +109,7 @@ class TableMotion {
   std::array<AxisLimits, 3> limits_;
   std::array<AxisState, 3> axes_{};
   MonoNs t_ns_;
+  std::uint64_t epoch_ = 0;
 };
 
 }  // namespace tsattitude::sim
