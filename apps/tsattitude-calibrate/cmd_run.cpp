@@ -133,7 +133,9 @@ std::string configIdentity(const BenchConfigFile& c) {
 struct Stats {
   double mean = 0, spread = 0;
 };
-Stats stats(const std::vector<double>& x) {
+// Summed in sorted order, so that the same samples taken in another order give the same bits (a resumed run).
+Stats stats(std::vector<double> x) {
+  std::sort(x.begin(), x.end());
   Stats s;
   if (x.empty()) return s;
   for (double v : x) s.mean += v;

@@ -9,6 +9,9 @@
 // With --bench every instrument's noise is pose-keyed (sim/devices/keyed_noise.h): a function of (seed, the table's
 // demanded angles, the reading's index since the table was commanded there; for the camera, the frame's index since
 // the table's profile completed), so the same seed gives the same readings at a pose whatever happened before.
+// Which frames a run averages depends on when its settle check ends; --camera-noise-period P (P = the frames a pose
+// averages) makes the frames at a pose cycle through P noise realisations, so any P consecutive frames are the same
+// P images and the pose's averaged centroid is the same number in every run (statistically P independent frames).
 // --control FIFO: a named pipe the simulator creates and reads fault commands from, one a line (docs/simulator.md):
 //   lock-lost | spot-hidden | spot-shown | interlock-open (held open) | interlock-trip (momentary) |
 //   interlock-release | inclinometer-silent | inclinometer-back
@@ -56,6 +59,8 @@ struct DevicesArgs {
   double time_scale = 1.0;
   std::string out;
   std::string control;
+  int camera_noise_period = 0;
+  double camera_fps = 100.0;
 };
 
 int scaledMs(int ms, double k) { return std::max(0, int(std::lround(ms / k))); }
@@ -126,7 +131,7 @@ int runDevices(const DevicesArgs& a) {
     cc.width = world->truth().width_px;
     cc.height = world->truth().height_px;
     cc.seed = a.seed * 3 + 3;
-    cc.frame_rate_hz = 100.0;  // a pose waits for frames exposed after it settled: less waiting
+    cc.frame_rate_hz = a.camera_fps;  // a pose waits for frames exposed after it settled: less waiting
     cc.mono16 = true;  // the spot (2e5 e⁻, σ 1.5 px: ≈ 14000 e⁻ at its peak) fits Mono16 at 1 e⁻/DN unsaturated
     sim::BenchWorld* w = world.get();
     sim::TableMotion* motion = &instruments.tableMotion();
@@ -151,11 +156,13 @@ int runDevices(const DevicesArgs& a) {
     };
     auto count = std::make_shared<FrameCount>();
     const std::uint64_t seed = a.seed;
-    camera->setNoiseSeedFunction([motion, count, seed](MonoNs t) -> std::optional<std::uint64_t> {
+    const std::uint64_t period = std::uint64_t(std::max(0, a.camera_noise_period));
+    camera->setNoiseSeedFunction([motion, count, seed, period](MonoNs t) -> std::optional<std::uint64_t> {
       const auto d = motion->demand(t);
       if (d.epoch != count->epoch) count->epoch = d.epoch, count->index = 0;
       if (!d.complete) return std::nullopt;
-      return sim::poseNoiseKey(seed, d.angles, 3, count->index++);
+      const std::uint64_t k = count->index++;
+      return sim::poseNoiseKey(seed, d.angles, 3, period > 0 ? k % period : k);
     });
     if (auto s = camera->start(); !s) {
       log::error("sim", s.message());
@@ -250,6 +257,12 @@ std::function<int()> setupDevices(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "with --bench: the instruments' noise seed");
   cmd->add_option("--time-scale", a->time_scale, "with --bench: run K times faster (K >= 1)")
       ->check(CLI::Range(1.0, 1000.0));
+  cmd->add_option("--camera-noise-period", a->camera_noise_period,
+                  "with --bench: the frames at a pose cycle through P noise realisations (P = the frames a pose "
+                  "averages: any P consecutive frames are then the same images)")
+      ->check(CLI::Range(0, 1000));
+  cmd->add_option("--camera-fps", a->camera_fps, "with --bench: the camera's frame rate (default 100)")
+      ->check(CLI::Range(1.0, 400.0));
   cmd->add_option("--control", a->control, "a FIFO to create and read fault commands from (docs/simulator.md)");
   cmd->add_option("--out", a->out, "with --bench: folder for truth.json (default /tmp/tsattitude-bench-SEED)");
   return [a] { return runDevices(*a); };

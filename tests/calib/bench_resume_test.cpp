@@ -1,7 +1,8 @@
 // The bench run end to end with the paper plan against the virtual bench (see bench_run_util.h): an uninterrupted
 // run meets the truth (every intrinsic and φ within 3σ) and the virtual bench's real noise floor (verification mean
 // |deviation| ≤ 1.2 × that of the true parameters on the same readings); the same seed run again, SIGKILLed after
-// 100 poses and finished with --resume, takes every pose once and gives the same journal and the same calibration.
+// 100 poses and finished with --resume, takes every pose once and gives the same journal rows and the same
+// calibration, exactly.
 #include <map>
 #include <set>
 
@@ -10,9 +11,6 @@
 namespace {
 
 using namespace bench_test;
-
-// Sample standard deviations of the instruments (sim/devices defaults) the journal's tolerance is stated against.
-constexpr double kStationSigmaRad = 4.85e-6, kInclinometerSigmaRad = 0.0025 * 0.017453292519943295;
 
 TEST(BenchRun, PaperPlanResumedAfterSigkillGivesTheSameCalibrationAsAnUninterruptedRun) {
   const fs::path out_a = fs::temp_directory_path() / "tsattitude-bench-resume-test-a";
@@ -35,45 +33,30 @@ TEST(BenchRun, PaperPlanResumedAfterSigkillGivesTheSameCalibrationAsAnUninterrup
   EXPECT_EQ(rows_b->size(), 234u + 27u);
   ASSERT_EQ(rows_a->size(), rows_b->size());
 
-  // The readings are pose-keyed (sim/devices/keyed_noise.h), so the station's and the inclinometer's are the same
-  // numbers in both runs: the only difference the truth can show is the table's servo ringing left when they are
-  // read (< 1e-8 rad after the settle check), far below what the instruments print. Asserted: within 1e-3 σ.
-  // The camera's frames are keyed by their index since the table arrived, but which frames a pose averages depends
-  // on when the settle check ends, so a centroid may average frames one index apart: within the centroid's own
-  // noise (≈ 0.01 px a frame), asserted ≤ 0.05 px, a third of the 0.163 px spot noise the solver assumes.
-  int equal_centroids = 0;
-  double worst_station = 0, worst_incl = 0, worst_px = 0;
+  // The readings are pose-keyed (sim/devices/keyed_noise.h) and read with the table exactly at its demand (the
+  // settle hold outlasts the ringing, bench_run_util.h); the camera's frames at a pose cycle through as many noise
+  // realisations as a pose averages (--camera-noise-period), so whichever frames the settle check's timing picks are
+  // the same images. Hence the tolerance asserted: none. Every journal row (readings, spreads, flags, reasons) is
+  // the same text, and so is the calibration.
+  int identical = 0;
   for (const auto& ra : *rows_a) {
     auto it = by_pose.find(ra.pose);
     ASSERT_NE(it, by_pose.end()) << "pose " << ra.pose << " missing after resume";
-    const auto& oa = ra.observation;
-    const auto& ob = it->second.observation;
-    EXPECT_EQ(ra.failed(), it->second.failed()) << "pose " << ra.pose;
-    worst_station = std::max({worst_station, std::abs(oa.hz_rad - ob.hz_rad), std::abs(oa.v_rad - ob.v_rad)});
-    worst_incl = std::max({worst_incl, std::abs(oa.eta_rad - ob.eta_rad), std::abs(oa.mu_rad - ob.mu_rad)});
-    if (oa.has_spot && ob.has_spot) {
-      worst_px = std::max({worst_px, std::abs(oa.u_px - ob.u_px), std::abs(oa.v_px - ob.v_px)});
-      equal_centroids += oa.u_px == ob.u_px && oa.v_px == ob.v_px;
-    }
+    EXPECT_EQ(tsattitude::calib::formatJournalRow(ra), tsattitude::calib::formatJournalRow(it->second));
+    identical += tsattitude::calib::formatJournalRow(ra) == tsattitude::calib::formatJournalRow(it->second);
   }
-  std::printf("resumed vs uninterrupted: station %.3g rad, inclinometer %.3g rad, centroid %.3g px worst; %d centroids "
-              "identical\n", worst_station, worst_incl, worst_px, equal_centroids);
-  EXPECT_LE(worst_station, 1e-3 * kStationSigmaRad);
-  EXPECT_LE(worst_incl, 1e-3 * kInclinometerSigmaRad);
-  EXPECT_LE(worst_px, 0.05);
-
-  // The calibrations: every intrinsic and φ within 0.1σ of each other (the readings differ only as above).
+  std::printf("resumed vs uninterrupted: %d of %zu journal rows identical\n", identical, rows_a->size());
   const YAML::Node ca = YAML::LoadFile(a["calibration"].get<std::string>());
   const YAML::Node cb = YAML::LoadFile(b["calibration"].get<std::string>());
   for (const char* k : {"ax", "ay", "u0", "v0", "k1", "k2"}) {
-    const double d = ca["camera"][k].as<double>() - cb["camera"][k].as<double>();
-    const double sigma = ca["sigma"]["camera"][k].as<double>();
-    std::printf("  %-3s uninterrupted − resumed = %.3g (%.4f sigma)\n", k, d, d / sigma);
-    EXPECT_LE(std::abs(d), 0.1 * sigma) << k;
+    EXPECT_EQ(ca["camera"][k].as<double>(), cb["camera"][k].as<double>()) << k;
+    EXPECT_EQ(ca["sigma"]["camera"][k].as<double>(), cb["sigma"]["camera"][k].as<double>()) << k;
   }
-  const double dphi = ca["beam_yaw_rad"].as<double>() - cb["beam_yaw_rad"].as<double>();
-  std::printf("  phi uninterrupted − resumed = %.3g (%.4f sigma)\n", dphi, dphi / ca["sigma"]["beam_yaw_rad"].as<double>());
-  EXPECT_LE(std::abs(dphi), 0.1 * ca["sigma"]["beam_yaw_rad"].as<double>());
+  EXPECT_EQ(ca["beam_yaw_rad"].as<double>(), cb["beam_yaw_rad"].as<double>());
+  for (size_t i = 0; i < 9; ++i) {
+    EXPECT_EQ(ca["camera_from_table"][i].as<double>(), cb["camera_from_table"][i].as<double>()) << i;
+    EXPECT_EQ(ca["inclinometer_from_table"][i].as<double>(), cb["inclinometer_from_table"][i].as<double>()) << i;
+  }
 }
 
 }  // namespace

@@ -44,12 +44,15 @@ inline nlohmann::json lastJsonLine(const std::string& out) {
   return last.empty() ? nlohmann::json() : nlohmann::json::parse(last);
 }
 
-// The fastest settings that still exercise every step of a pose: the bench 40× faster (the table's ringing decays
-// in 1.25 ms, the settle hold 10 ms ≈ 8 τ), 2 frames a pose.
+// Fast settings that still exercise every step of a pose: the bench 80× faster, 2 frames a pose. The table's
+// ringing (τ = 50 ms / 80) is cut to exactly zero after 20 τ = 12.5 ms (sim::TableMotion); the 25 ms settle hold
+// makes every reading after the settle check (and every frame rendered after it, with 12 ms to spare for a frame's
+// way to the host) see the table exactly at its demand, so the pose-keyed readings are the same bits in every run
+// with the seed.
 inline std::string demo(const std::string& args, const fs::path& out) {
   fs::remove_all(out);
   return std::string(TSATTITUDE_SOURCE_DIR) + "/scripts/bench-demo --no-build --bin " + std::string(TSATTITUDE_BIN_DIR) +
-         " --time-scale 40 --frames 2 --settle-hold 0.01 --out " + out.string() + " " + args + " 2>" + out.string() +
+         " --time-scale 80 --frames 2 --settle-hold 0.025 --out " + out.string() + " " + args + " 2>" + out.string() +
          ".log";
 }
 

@@ -108,12 +108,13 @@ struct SimCamera::Impl {
         mono16 != bank_mono16) {
       rebuildBank(width, height, scale, dn_per_e, mono16);
     }
-    const std::size_t b = bank_next;
+    const std::optional<std::uint64_t> noise_seed = noise_seed_fn ? noise_seed_fn(now) : std::nullopt;
+    // A keyed frame takes its background from the bank by its key too, so that the whole frame repeats.
+    const std::size_t b = noise_seed ? static_cast<std::size_t>(*noise_seed % bank.size()) : bank_next;
     bank_next = (bank_next + 1) % bank.size();
     std::memcpy(data, bank[b].data(), bank[b].size());
     int saturated = bank_saturated[b];
 
-    const std::optional<std::uint64_t> noise_seed = noise_seed_fn ? noise_seed_fn(now) : std::nullopt;
     std::optional<SpotTruth> spot = truth ? truth(now) : std::nullopt;
     if (spot) {
       // The window around the spot gets fresh noise from the shared renderer (sim/spot_render.h), in DN.
