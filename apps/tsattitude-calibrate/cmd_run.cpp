@@ -253,10 +253,14 @@ class Bench {
         return fail("inclinometer: " + why);
       }
       last_inclinometer_silent_ = false;
-      // Frames exposed after the table settled.
+      // Frames exposed after the table settled: the first frame complete after the settle may have been exposed
+      // before it (it was in flight), so it is skipped; and the frames combined are consecutive (a gap in the
+      // camera's frame ids, a frame lost on the way, starts the count again).
       const MonoNs settled = monotonicNowNs();
       std::vector<double> us, vs;
       int seen = 0;
+      bool skipped_first = false;
+      std::uint64_t last_id = 0;
       const MonoNs deadline = settled + 10'000'000'000;
       while (seen < c_.frames && monotonicNowNs() < deadline) {
         auto f = cam_.nextFrame(2'000'000'000);
@@ -265,6 +269,14 @@ class Bench {
           continue;
         }
         if (!*f || (*f)->host_timestamp_ns < settled) continue;
+        const std::uint64_t id = (*f)->device_frame_id;
+        if (!skipped_first) {
+          skipped_first = true;
+          last_id = id;
+          continue;
+        }
+        if (((id - last_id) & 0xFFFF) != 1) seen = 0, us.clear(), vs.clear();
+        last_id = id;
         ++seen;
         const auto r = finder_->find((*f)->view());
         if (r.valid()) {

@@ -24,7 +24,7 @@ std::string slurp(const fs::path& p) {
 }
 
 TEST(BenchRun, InterlockOpenedJournalFullAndInclinometerSilentEndTheRunClearlyAndResumeFinishes) {
-  const fs::path out = fs::temp_directory_path() / "tsattitude-bench-faults-test";
+  const fs::path out = outDir("tsattitude-bench-faults-test");
   const auto j = lastJsonLine(run(demo("--seed 7 --at 40:interlock-open --at 170:inclinometer-silent "
                                        "--fsize-limit 2:36 --on-failure interlock-release,inclinometer-back",
                                        out)));

@@ -9,7 +9,7 @@ namespace {
 using namespace bench_test;
 
 TEST(BenchRun, RollPlanMeetsTheTruthAndTheNoiseFloor) {
-  const fs::path out = fs::temp_directory_path() / "tsattitude-bench-roll-test";
+  const fs::path out = outDir("tsattitude-bench-roll-test");
   const auto j = lastJsonLine(run(demo("--seed 5 --plan roll", out)));
   ASSERT_TRUE(j.contains("calibration")) << "see " << out.string() << ".log";
   auto rows = tsattitude::calib::readJournal(j["journal"].get<std::string>());

@@ -11,7 +11,7 @@ namespace {
 using namespace bench_test;
 
 TEST(BenchRun, SurvivesALostLockAndAMissingSpotAndJournalsBoth) {
-  const fs::path out = fs::temp_directory_path() / "tsattitude-bench-run-test-faults";
+  const fs::path out = outDir("tsattitude-bench-run-test-faults");
   const auto j = lastJsonLine(run(demo("--seed 6 --faults", out)));
   ASSERT_TRUE(j.contains("calibration")) << "see " << out.string() << ".log";
   auto rows = tsattitude::calib::readJournal(j["journal"].get<std::string>());

@@ -8,7 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -44,16 +47,23 @@ inline nlohmann::json lastJsonLine(const std::string& out) {
   return last.empty() ? nlohmann::json() : nlohmann::json::parse(last);
 }
 
-// Fast settings that still exercise every step of a pose: the bench 80× faster, 2 frames a pose. The table's
-// ringing (τ = 50 ms / 80) is cut to exactly zero after 20 τ = 12.5 ms (sim::TableMotion); the 25 ms settle hold
-// makes every reading after the settle check (and every frame rendered after it, with 12 ms to spare for a frame's
-// way to the host) see the table exactly at its demand, so the pose-keyed readings are the same bits in every run
-// with the seed.
+// Fast settings that still exercise every step of a pose: the bench 160× faster, the camera at 200 fps, 2 frames a
+// pose. The table's ringing (τ = 50 ms / 160) is cut to exactly zero after 20 τ = 6.25 ms (sim::TableMotion); the
+// 12 ms settle hold makes every reading after the settle check (and every frame rendered after it, with ≥ 6 ms to
+// spare for a frame's way to the host) see the table exactly at its demand, so the pose-keyed readings are the same
+// bits in every run with the seed. Output under /dev/shm when there is one (the journal's fsync per row is then
+// cheap; tests/calib/journal_test.cpp covers what fsync guarantees).
+inline fs::path outDir(const std::string& name) {
+  std::error_code ec;
+  const fs::path base = fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm") : fs::temp_directory_path();
+  return base / name;
+}
+
 inline std::string demo(const std::string& args, const fs::path& out) {
   fs::remove_all(out);
   return std::string(TSATTITUDE_SOURCE_DIR) + "/scripts/bench-demo --no-build --bin " + std::string(TSATTITUDE_BIN_DIR) +
-         " --time-scale 80 --frames 2 --settle-hold 0.025 --out " + out.string() + " " + args + " 2>" + out.string() +
-         ".log";
+         " --time-scale 160 --camera-fps 200 --frames 2 --settle-hold 0.012 --out " + out.string() + " " + args +
+         " 2>" + out.string() + ".log";
 }
 
 inline nlohmann::json readJson(const std::string& path) {
