@@ -48,6 +48,8 @@ class Journal {
   // drops a torn last line (truncating the file to the last complete row) and reads the rows back.
   static Result<Journal> resume(const std::string& path, const JournalHeader& header);
 
+  // One write() + fsync. When either fails (ENOSPC, EFBIG, EIO) the file is cut back to its last complete row and
+  // the error names the journal, the call and the errno.
   Status append(const JournalRow& row);
   const std::vector<JournalRow>& rows() const { return rows_; }
   std::set<int> posesTaken() const;
