@@ -1,48 +1,271 @@
-// tsattitude-sim devices [--config SIM.yaml]: starts the simulated total station, inclinometer and rotary table,
-// prints one JSON line naming where each listens, then runs until SIGTERM or SIGINT (the handler only sets a flag).
+// tsattitude-sim devices [--config SIM.yaml] [--bench --seed N --time-scale K --out DIR]: starts the simulated
+// total station, inclinometer and rotary table, prints one JSON line naming where each listens, then runs until
+// SIGTERM or SIGINT (the handler only sets a flag).
+// With --bench the instruments follow the bench physics (sim::BenchWorld: one truth for all of them) and the
+// simulated GigE camera (Aravis's fake camera on 127.0.0.1) shows the spot the true camera model puts at the
+// table's current angles; the JSON line then also names the camera and truth.json (written into --out).
+// --time-scale K (≥ 1) runs the bench K times faster: table rates ×K and accelerations ×K², instrument latencies
+// ÷K, so a test need not wait real motion times (the instruments' noise is unchanged).
+// With --bench every instrument's noise is pose-keyed (sim/devices/keyed_noise.h): a function of (seed, the table's
+// demanded angles, the reading's index since the table was commanded there; for the camera, the frame's index since
+// the table's profile completed), so the same seed gives the same readings at a pose whatever happened before.
+// Which frames a run averages depends on when its settle check ends; --camera-noise-period P (P = the frames a pose
+// averages) makes the frames at a pose cycle through P noise realisations, so any P consecutive frames are the same
+// P images and the pose's averaged centroid is the same number in every run (statistically P independent frames).
+// --control FIFO: a named pipe the simulator creates and reads fault commands from, one a line (docs/simulator.md):
+//   lock-lost | spot-hidden | spot-shown | interlock-open (held open) | interlock-trip (momentary) |
+//   interlock-release | inclinometer-silent | inclinometer-back
+#include <fcntl.h>
 #include <poll.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
+#include <cerrno>
 #include <csignal>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
+#include <memory>
 
 #include "command.h"
+#include "tsattitude/base/file.h"
 #include "tsattitude/base/log.h"
+#include "tsattitude/base/parse.h"
+#include "tsattitude/base/unique_fd.h"
+#include "tsattitude/sim/bench.h"
+#include "tsattitude/sim/bench_world.h"
 #include "tsattitude/sim/devices/instruments.h"
+#include "tsattitude/sim/devices/keyed_noise.h"
+#include "tsattitude/sim/sim_camera.h"
 
 namespace tsattitude::cli {
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
+volatile std::sig_atomic_t g_lose_lock = 0;
+volatile std::sig_atomic_t g_toggle_spot = 0;
 void onSignal(int) { g_stop = 1; }
+// Faults for the bench run's tests, with --bench: SIGUSR1 = the total station loses its lock (once), SIGUSR2 = the
+// spot disappears from the camera's frames / comes back (toggle).
+void onUsr1(int) { g_lose_lock = 1; }
+void onUsr2(int) { g_toggle_spot = 1; }
 
-std::function<int()> setupDevices(CLI::App& app) {
-  auto config_path = std::make_shared<std::string>();
-  CLI::App* cmd = app.add_subcommand("devices", "simulated instruments speaking their real bytes (pty and TCP)");
-  cmd->add_option("--config", *config_path, "SIM.yaml (keys in docs/simulator.md)")->check(CLI::ExistingFile);
-  return [config_path] {
-    sim::DeviceSimConfig config;
-    if (!config_path->empty()) {
-      auto loaded = sim::loadDeviceSimConfig(*config_path);
-      if (!loaded) {
-        log::error("sim", loaded.message());
-        return 1;
-      }
-      config = *loaded;
+struct DevicesArgs {
+  std::string config_path;
+  bool bench = false;
+  std::uint64_t seed = 1;
+  double time_scale = 1.0;
+  std::string out;
+  std::string control;
+  int camera_noise_period = 0;
+  double camera_fps = 100.0;
+};
+
+int scaledMs(int ms, double k) { return std::max(0, int(std::lround(ms / k))); }
+
+int runDevices(const DevicesArgs& a) {
+  sim::DeviceSimConfig config;
+  if (!a.config_path.empty()) {
+    auto loaded = sim::loadDeviceSimConfig(a.config_path);
+    if (!loaded) {
+      log::error("sim", loaded.message());
+      return 1;
     }
-    struct sigaction sa{};
-    sa.sa_handler = onSignal;
-    sigaction(SIGTERM, &sa, nullptr);
-    sigaction(SIGINT, &sa, nullptr);
-    sim::SimulatedInstruments instruments(config);
-    if (auto s = instruments.start(); !s) {
+    config = *loaded;
+  }
+  std::unique_ptr<sim::BenchWorld> world;
+  std::string truth_path;
+  if (a.bench) {
+    const double k = a.time_scale;
+    for (auto& l : config.table_limits) {
+      l.max_rate_deg_s *= k;
+      l.max_accel_deg_s2 *= k * k;
+      l.ring_tau_s /= k;
+      l.ring_hz *= k;
+    }
+    config.total_station.measurement_latency_ms = scaledMs(config.total_station.measurement_latency_ms, k);
+    config.total_station.fine_adjust_latency_ms = scaledMs(config.total_station.fine_adjust_latency_ms, k);
+    config.inclinometer.latency_ms = scaledMs(config.inclinometer.latency_ms, k);
+    // Per-seed noise of each instrument, distinct streams.
+    config.total_station.seed = std::uint32_t(a.seed * 3 + 1);
+    config.inclinometer.seed = std::uint32_t(a.seed * 3 + 2);
+    config.total_station.pose_keyed_noise = true;
+    config.inclinometer.pose_keyed_noise = true;
+    sim::BenchConfig bench;
+    bench.seed = a.seed;
+    auto rec = sim::simulateBench(bench);  // for truth.json (the truth, the noise model, the floor)
+    if (!rec) {
+      log::error("sim", rec.message());
+      return 1;
+    }
+    const std::string out = a.out.empty() ? (std::filesystem::temp_directory_path() / ("tsattitude-bench-" + std::to_string(a.seed))).string() : a.out;
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    truth_path = std::filesystem::absolute(std::filesystem::path(out) / "truth.json").string();
+    if (auto s = writeFileAtomically(truth_path, sim::truthJson(*rec)); !s) {
       log::error("sim", s.message());
       return 1;
     }
+    world = std::make_unique<sim::BenchWorld>(bench.truth);
+  }
+  struct sigaction sa{};
+  sa.sa_handler = onSignal;
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+  struct sigaction su1{};
+  su1.sa_handler = onUsr1;
+  sigaction(SIGUSR1, &su1, nullptr);
+  struct sigaction su2{};
+  su2.sa_handler = onUsr2;
+  sigaction(SIGUSR2, &su2, nullptr);
+  sim::SimulatedInstruments instruments(config, world.get());
+  if (auto s = instruments.start(); !s) {
+    log::error("sim", s.message());
+    return 1;
+  }
+  std::unique_ptr<sim::SimCamera> camera;
+  if (a.bench) {
+    sim::SimCameraConfig cc;
+    cc.width = world->truth().width_px;
+    cc.height = world->truth().height_px;
+    cc.seed = a.seed * 3 + 3;
+    cc.frame_rate_hz = a.camera_fps;  // a pose waits for frames exposed after it settled: less waiting
+    cc.mono16 = true;  // the spot (2e5 e⁻, σ 1.5 px: ≈ 14000 e⁻ at its peak) fits Mono16 at 1 e⁻/DN unsaturated
+    sim::BenchWorld* w = world.get();
+    sim::TableMotion* motion = &instruments.tableMotion();
+    auto cam = sim::SimCamera::create(cc, [w, motion](MonoNs t) -> std::optional<sim::SpotTruth> {
+      const auto uv = w->spot(motion->angles(t));
+      if (!uv) return std::nullopt;
+      sim::SpotTruth s;
+      s.u_px = uv->x();
+      s.v_px = uv->y();
+      return s;
+    });
+    if (!cam) {
+      log::error("sim", cam.message());
+      return 1;
+    }
+    camera = std::move(*cam);
+    // The frame's noise: keyed by the pose and the frame's index since the table's profile completed there (runs on
+    // the fake camera's thread only, so the count needs no lock).
+    struct FrameCount {
+      std::uint64_t epoch = ~std::uint64_t{0};
+      std::uint64_t index = 0;
+    };
+    auto count = std::make_shared<FrameCount>();
+    const std::uint64_t seed = a.seed;
+    const std::uint64_t period = std::uint64_t(std::max(0, a.camera_noise_period));
+    camera->setNoiseSeedFunction([motion, count, seed, period](MonoNs t) -> std::optional<std::uint64_t> {
+      const auto d = motion->demand(t);
+      if (d.epoch != count->epoch) count->epoch = d.epoch, count->index = 0;
+      if (!d.complete) return std::nullopt;
+      const std::uint64_t k = count->index++;
+      return sim::poseNoiseKey(seed, d.angles, 3, period > 0 ? k % period : k);
+    });
+    if (auto s = camera->start(); !s) {
+      log::error("sim", s.message());
+      return 1;
+    }
+  }
+  if (a.bench) {
+    auto j = nlohmann::json::parse(instruments.describeJson());
+    j["camera"] = "aravis:" + camera->address();
+    j["camera_serial"] = camera->config().serial;
+    j["truth"] = truth_path;
+    j["time_scale"] = a.time_scale;
+    j["seed"] = a.seed;
+    std::cout << j.dump() << std::endl;
+  } else {
     std::cout << instruments.describeJson() << std::endl;
-    while (!g_stop) ::poll(nullptr, 0, 100);  // the simulators run on their own threads
-    instruments.stop();
-    return 0;
+  }
+  // The control FIFO (opened read-write so that a writer closing it never gives EOF).
+  UniqueFd control;
+  std::string control_buffer;
+  if (!a.control.empty()) {
+    ::unlink(a.control.c_str());
+    if (::mkfifo(a.control.c_str(), 0600) != 0) {
+      log::error("sim", a.control + ": mkfifo: " + std::strerror(errno));
+      return 1;
+    }
+    control.reset(::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC));
+    if (!control.valid()) {
+      log::error("sim", a.control + ": open: " + std::strerror(errno));
+      return 1;
+    }
+  }
+  auto command = [&](const std::string& c) {
+    if (c == "lock-lost") {
+      instruments.totalStation().loseLock();
+    } else if (c == "spot-hidden" && world) {
+      world->setSpotHidden(true);
+    } else if (c == "spot-shown" && world) {
+      world->setSpotHidden(false);
+    } else if (c == "interlock-open") {
+      instruments.table().holdInterlockOpen(true);
+    } else if (c == "interlock-trip") {
+      instruments.table().tripInterlock();
+    } else if (c == "interlock-release") {
+      instruments.table().holdInterlockOpen(false);
+    } else if (c == "inclinometer-silent") {
+      instruments.inclinometer().setSilent(true);
+    } else if (c == "inclinometer-back") {
+      instruments.inclinometer().setSilent(false);
+    } else {
+      log::warning("sim", a.control + ": unknown command '" + c + "'");
+      return;
+    }
+    log::info("sim", "fault: " + c);
   };
+  bool spot_hidden = false;
+  while (!g_stop) {
+    if (control.valid()) {
+      char buf[256];
+      ssize_t got;
+      while ((got = ::read(control.get(), buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
+      for (size_t nl; (nl = control_buffer.find('\n')) != std::string::npos;) {
+        std::string line(trim(std::string_view(control_buffer).substr(0, nl)));
+        control_buffer.erase(0, nl + 1);
+        if (!line.empty()) command(line);
+      }
+    }
+    ::poll(nullptr, 0, 10);  // the simulators run on their own threads
+    if (g_lose_lock) {
+      g_lose_lock = 0;
+      instruments.totalStation().loseLock();
+      log::info("sim", "fault: the total station lost its lock");
+    }
+    if (g_toggle_spot && world) {
+      g_toggle_spot = 0;
+      spot_hidden = !spot_hidden;
+      world->setSpotHidden(spot_hidden);
+      log::info("sim", spot_hidden ? "fault: the spot is hidden" : "fault: the spot is back");
+    }
+  }
+  if (camera) camera->stop();
+  instruments.stop();
+  if (!a.control.empty()) ::unlink(a.control.c_str());
+  return 0;
+}
+
+std::function<int()> setupDevices(CLI::App& app) {
+  auto a = std::make_shared<DevicesArgs>();
+  CLI::App* cmd = app.add_subcommand("devices", "simulated instruments speaking their real bytes (pty and TCP)");
+  cmd->add_option("--config", a->config_path, "SIM.yaml (keys in docs/simulator.md)")->check(CLI::ExistingFile);
+  cmd->add_flag("--bench", a->bench, "the whole virtual bench: instruments and camera following one truth");
+  cmd->add_option("--seed", a->seed, "with --bench: the instruments' noise seed");
+  cmd->add_option("--time-scale", a->time_scale, "with --bench: run K times faster (K >= 1)")
+      ->check(CLI::Range(1.0, 1000.0));
+  cmd->add_option("--camera-noise-period", a->camera_noise_period,
+                  "with --bench: the frames at a pose cycle through P noise realisations (P = the frames a pose "
+                  "averages: any P consecutive frames are then the same images)")
+      ->check(CLI::Range(0, 1000));
+  cmd->add_option("--camera-fps", a->camera_fps, "with --bench: the camera's frame rate (default 100)")
+      ->check(CLI::Range(1.0, 400.0));
+  cmd->add_option("--control", a->control, "a FIFO to create and read fault commands from (docs/simulator.md)");
+  cmd->add_option("--out", a->out, "with --bench: folder for truth.json (default /tmp/tsattitude-bench-SEED)");
+  return [a] { return runDevices(*a); };
 }
 
 }  // namespace
