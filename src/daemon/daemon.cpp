@@ -22,6 +22,7 @@
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/log.h"
+#include "tsattitude/daemon/device_inputs.h"
 #include "tsattitude/daemon/event_loop.h"
 #include "tsattitude/daemon/frame_queue.h"
 #include "tsattitude/daemon/pipeline.h"
@@ -140,6 +141,7 @@ struct Daemon::Impl {
   size_t latency_count = 0;
 
   std::optional<SyntheticSensor> synthetic;
+  std::unique_ptr<DeviceInputs> devices;
   std::thread camera_thread;
   std::atomic<bool> stop_camera{false};
   std::mt19937_64 inclinometer_rng, station_rng;
@@ -158,12 +160,14 @@ struct Daemon::Impl {
   std::string gpsdDevices() const;
   void statusTick();
   void startSynthetic();
+  void syncDeviceHealth();
   void cameraThread(SyntheticSensor sensor, double rate_hz, double latency_ms, std::uint64_t seed);
 };
 
 Daemon::Daemon() : impl_(std::make_unique<Impl>()) {}
 
 Daemon::~Daemon() {
+  if (impl_->devices) impl_->devices->stop();
   impl_->stop_camera = true;
   if (impl_->camera_thread.joinable()) impl_->camera_thread.join();
 }
@@ -177,11 +181,18 @@ Status Daemon::init(const formats::DaemonConfig& config, const DaemonOptions& op
 int Daemon::run() {
   Impl& d = *impl_;
   if (d.config.source == "synthetic") d.startSynthetic();
+  if (d.devices) {
+    if (Status s = d.devices->start(); !s) {
+      log::error(kLog, s.message());
+      return 1;
+    }
+  }
   const std::string ready = "READY=1\nSTATUS=serving on " + d.config.server.bind + ":" +
                             std::to_string(d.server->port());
   sd_notify(0, ready.c_str());
   d.loop.run();
   sd_notify(0, "STOPPING=1");
+  if (d.devices) d.devices->stop();
   d.stop_camera = true;
   if (d.camera_thread.joinable()) d.camera_thread.join();
   log::notice(kLog, "stopped");
@@ -277,14 +288,26 @@ Status Daemon::Impl::init() {
       r->source = "synthetic";
     }
   } else {
-    // The device drivers are not in this build yet: say so per device, serve status, flag every pose.
+    // The instruments and the camera, each on its own thread; samples reach the pipeline here, on the loop.
+    devices = std::make_unique<DeviceInputs>(config, *queue);
     camera.source = config.camera.source;
     inclinometer.source = config.inclinometer.protocol + ":" + config.inclinometer.port;
     station.source = config.total_station.protocol + ":" + config.total_station.port;
-    for (DeviceRecord* r : {&camera, &inclinometer, &station}) {
-      r->health = {DeviceState::kNotConnected, 0, "no driver for '" + r->source + "' in this build of tsattituded"};
-      log::warning(kLog, r->health.reason);
-    }
+    s = loop.addFd(devices->fd(), EPOLLIN, [this](std::uint32_t) {
+      devices->drain(
+          [this](const InclinometerSample& i) {
+            pipeline->addInclinometer(i);
+            inclinometer.last_sample_ns = i.t_ns;
+            ++inclinometer.samples;
+          },
+          [this](const StationSample& t) {
+            pipeline->addStation(t);
+            station.last_sample_ns = t.t_ns;
+            ++station.samples;
+          });
+    });
+    if (!s) return s;
+    syncDeviceHealth();
   }
 
   loop.addTimer(monotonicNowNs() + kStatusPeriodNs, kStatusPeriodNs, [this] { statusTick(); });
@@ -296,6 +319,17 @@ Status Daemon::Impl::init() {
     log::info(kLog, "watchdog every " + std::to_string(period / 1'000'000) + " ms");
   }
   return {};
+}
+
+void Daemon::Impl::syncDeviceHealth() {
+  if (!devices) return;
+  const DeviceReport c = devices->camera(), i = devices->inclinometer(), t = devices->station();
+  camera.health = c.health;
+  camera.errors = c.errors;
+  inclinometer.health = i.health;
+  inclinometer.errors = i.errors;
+  station.health = t.health;
+  station.errors = t.errors;
 }
 
 void Daemon::Impl::startSynthetic() {
@@ -431,6 +465,7 @@ void Daemon::Impl::onProtocolLine(ClientId id, std::string_view text) {
                            {"version", TSATTITUDE_VERSION},
                            {"protocol", kProtocolVersion}}));
   } else if (request == "status") {
+    syncDeviceHealth();
     server->send(id, line(status()));
   } else if (request == "pose") {
     server->send(id, latest_pose_line);
@@ -621,6 +656,7 @@ nlohmann::json Daemon::Impl::status() const {
 }
 
 void Daemon::Impl::statusTick() {
+  syncDeviceHealth();
   const MonoNs now = monotonicNowNs();
   if (rate_t_prev > 0) frame_rate_hz = static_cast<double>(frames - rate_frames_prev) / ((now - rate_t_prev) * 1e-9);
   rate_t_prev = now;

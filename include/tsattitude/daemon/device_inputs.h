@@ -1,0 +1,106 @@
+// DeviceInputs: the real instruments behind `source: devices` (docs/daemon.md "The devices"). Each device runs on
+// its own thread, because the drivers block (a GeoCOM RPC waits up to its timeout, FineAdjust up to 8 s, a camera
+// frame up to its timeout); the event loop never calls a driver. The threads hand their samples over without
+// blocking the loop: spot samples through the FrameQueue, instrument samples through a small mailbox (a fixed
+// ring per instrument behind a mutex held for a copy, and an eventfd the loop watches), health as a snapshot.
+//
+//  * Total station (GeoCOM): set up for tracking as docs/devices.md B §1.8 says (LOCK on, which switches ATR on;
+//    AUT_FineAdjust onto the prism; AUT_LockIn; EDM continuous tracking mode; TMC_DoMeasure TMC_DEF_DIST), then
+//    TMC_GetSimpleMea in a loop. A reply without a distance (1285: the lock is lost) becomes an unlocked sample
+//    (poses flagged total_station_not_locked) and the lock is re-acquired; MOT_ReadLockStatus is checked every
+//    second as well. After a hang-up the driver reopens the port with backoff and the set-up is done again.
+//  * Inclinometer: one poll per reading, as fast as the sensor answers.
+//  * Camera: FrameSource (reconnects by itself after the camera vanishes) → SpotFinder → FrameQueue.
+//
+// Timestamps (host CLOCK_MONOTONIC): a polled instrument's sample is stamped at the midpoint of request and
+// reply (error at most half the round trip, ≈ 10 ms for the station); a frame at its host completion time minus
+// half the exposure (the transfer time after the exposure is not known and not subtracted).
+// Plausibility: a reading outside what the instrument can measure (Hz outside [0, 2π), V outside [0, π], a
+// slope distance ≤ 0 or beyond kMaxSlopeDistanceM; the inclinometer's rated range, checked by its driver) is
+// never handed on: the device's health becomes out_of_range with the value, and poses go stale.
+// Lifetime: start() … stop() (or destruction); stop() joins the threads (bounded by the drivers' timeouts).
+// Threading: drain() and the report accessors on the loop thread; everything else internal.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tsattitude/base/unique_fd.h"
+#include "tsattitude/daemon/frame_queue.h"
+#include "tsattitude/daemon/inputs.h"
+#include "tsattitude/formats/daemon_config.h"
+
+namespace tsattitude::daemon {
+
+// 10 km: beyond any total station's range on a prism (a TS15 measures to 3.5 km on one); a reading beyond is a
+// corrupt frame.
+inline constexpr double kMaxSlopeDistanceM = 10000.0;
+
+struct DeviceReport {
+  DeviceHealth health;
+  std::string source;
+  std::uint32_t errors = 0;
+  std::string detail;  // e.g. the camera's describe() and its packet counters
+};
+
+class DeviceInputs {
+ public:
+  DeviceInputs(const formats::DaemonConfig& config, FrameQueue& frames);
+  ~DeviceInputs();
+  DeviceInputs(const DeviceInputs&) = delete;
+  DeviceInputs& operator=(const DeviceInputs&) = delete;
+
+  Status start();
+  void stop();
+
+  // Readable while instrument samples wait; drain() hands each to its callback (oldest first) and re-arms it.
+  int fd() const { return event_.get(); }
+  void drain(const std::function<void(const InclinometerSample&)>& on_inclinometer,
+             const std::function<void(const StationSample&)>& on_station);
+
+  DeviceReport camera() const;
+  DeviceReport inclinometer() const;
+  DeviceReport station() const;
+  std::uint64_t droppedSamples() const { return dropped_.load(); }
+
+ private:
+  template <typename T>
+  struct Ring {
+    std::vector<T> items;
+    size_t head = 0, size = 0;
+  };
+  struct Slot {
+    DeviceReport report;
+    bool logged_good = false;
+  };
+
+  void stationThread();
+  void inclinometerThread();
+  void cameraThread();
+  void setHealth(Slot& slot, DeviceHealth health, std::uint32_t errors, const char* who);
+  void signal();
+  // Sleeps up to ms, returning early (false) when stopping.
+  bool pause(int ms);
+
+  formats::DaemonConfig config_;
+  FrameQueue& frames_;
+  std::string station_source_, inclinometer_source_, camera_source_;
+  UniqueFd event_;
+  mutable std::mutex mutex_;  // rings, slots
+  Ring<InclinometerSample> inclinometer_ring_;
+  Ring<StationSample> station_ring_;
+  Slot station_, inclinometer_, camera_;
+  std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<bool> stop_{false};
+  std::mutex stop_mutex_;
+  std::condition_variable stop_cv_;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace tsattitude::daemon
