@@ -6,11 +6,16 @@
 // table's current angles; the JSON line then also names the camera and truth.json (written into --out).
 // --time-scale K (≥ 1) runs the bench K times faster: table rates ×K and accelerations ×K², instrument latencies
 // ÷K, so a test need not wait real motion times (the instruments' noise is unchanged).
+// --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
+// --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
+// for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
+// "nenh_m": [N, E, H]}, the body's attitude and the prism's position in the station frame on CLOCK_MONOTONIC.
 #include <poll.h>
 
 #include <nlohmann/json.hpp>
 
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -19,6 +24,7 @@
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/log.h"
 #include "tsattitude/sim/bench.h"
+#include "tsattitude/sim/bench_motion.h"
 #include "tsattitude/sim/bench_world.h"
 #include "tsattitude/sim/devices/instruments.h"
 #include "tsattitude/sim/sim_camera.h"
@@ -41,6 +47,8 @@ struct DevicesArgs {
   std::uint64_t seed = 1;
   double time_scale = 1.0;
   std::string out;
+  bool motion = false;
+  sim::BenchMotion motion_config;
 };
 
 int scaledMs(int ms, double k) { return std::max(0, int(std::lround(ms / k))); }
@@ -56,7 +64,9 @@ int runDevices(const DevicesArgs& a) {
     config = *loaded;
   }
   std::unique_ptr<sim::BenchWorld> world;
-  std::string truth_path;
+  std::unique_ptr<sim::MovingBenchWorld> moving;
+  std::string truth_path, motion_truth_path;
+  std::FILE* motion_truth = nullptr;
   if (a.bench) {
     const double k = a.time_scale;
     for (auto& l : config.table_limits) {
@@ -87,6 +97,19 @@ int runDevices(const DevicesArgs& a) {
       return 1;
     }
     world = std::make_unique<sim::BenchWorld>(bench.truth);
+    if (a.motion) {
+      if (auto s = sim::writeBench(*rec, out); !s) {
+        log::error("sim", s.message());
+        return 1;
+      }
+      moving = std::make_unique<sim::MovingBenchWorld>(*world, a.motion_config, monotonicNowNs());
+      motion_truth_path = std::filesystem::absolute(std::filesystem::path(out) / "motion-truth.jsonl").string();
+      motion_truth = std::fopen(motion_truth_path.c_str(), "w");
+      if (motion_truth == nullptr) {
+        log::error("sim", motion_truth_path + ": cannot write");
+        return 1;
+      }
+    }
   }
   struct sigaction sa{};
   sa.sa_handler = onSignal;
@@ -98,7 +121,8 @@ int runDevices(const DevicesArgs& a) {
   struct sigaction su2{};
   su2.sa_handler = onUsr2;
   sigaction(SIGUSR2, &su2, nullptr);
-  sim::SimulatedInstruments instruments(config, world.get());
+  sim::SimulatedInstruments instruments(config, moving ? static_cast<const sim::InstrumentWorld*>(moving.get())
+                                                      : static_cast<const sim::InstrumentWorld*>(world.get()));
   if (auto s = instruments.start(); !s) {
     log::error("sim", s.message());
     return 1;
@@ -113,8 +137,9 @@ int runDevices(const DevicesArgs& a) {
     cc.mono16 = true;  // the spot (2e5 e⁻, σ 1.5 px: ≈ 14000 e⁻ at its peak) fits Mono16 at 1 e⁻/DN unsaturated
     sim::BenchWorld* w = world.get();
     sim::TableMotion* motion = &instruments.tableMotion();
-    auto cam = sim::SimCamera::create(cc, [w, motion](MonoNs t) -> std::optional<sim::SpotTruth> {
-      const auto uv = w->spot(motion->angles(t));
+    const sim::MovingBenchWorld* mv = moving.get();
+    auto cam = sim::SimCamera::create(cc, [w, motion, mv](MonoNs t) -> std::optional<sim::SpotTruth> {
+      const auto uv = mv ? mv->spot(t) : w->spot(motion->angles(t));
       if (!uv) return std::nullopt;
       sim::SpotTruth s;
       s.u_px = uv->x();
@@ -138,6 +163,10 @@ int runDevices(const DevicesArgs& a) {
     j["truth"] = truth_path;
     j["time_scale"] = a.time_scale;
     j["seed"] = a.seed;
+    if (moving) {
+      j["motion_truth"] = motion_truth_path;
+      j["calibration"] = std::filesystem::absolute(std::filesystem::path(truth_path).parent_path() / "truth-calibration.yaml").string();
+    }
     std::cout << j.dump() << std::endl;
   } else {
     std::cout << instruments.describeJson() << std::endl;
@@ -145,6 +174,14 @@ int runDevices(const DevicesArgs& a) {
   bool spot_hidden = false;
   while (!g_stop) {
     ::poll(nullptr, 0, 10);  // the simulators run on their own threads
+    if (motion_truth) {
+      const MonoNs t = monotonicNowNs();
+      const sim::MotionTruth m = moving->truth(t);
+      std::fprintf(motion_truth, "{\"mono_ns\":%lld,\"ypr_deg\":[%.10f,%.10f,%.10f],\"nenh_m\":[%.7f,%.7f,%.7f]}\n",
+                   static_cast<long long>(t), m.ypr_deg[0], m.ypr_deg[1], m.ypr_deg[2], m.nenh_m[0], m.nenh_m[1],
+                   m.nenh_m[2]);
+      std::fflush(motion_truth);
+    }
     if (g_lose_lock) {
       g_lose_lock = 0;
       instruments.totalStation().loseLock();
@@ -159,6 +196,7 @@ int runDevices(const DevicesArgs& a) {
   }
   if (camera) camera->stop();
   instruments.stop();
+  if (motion_truth) std::fclose(motion_truth);
   return 0;
 }
 
@@ -170,6 +208,11 @@ std::function<int()> setupDevices(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "with --bench: the instruments' noise seed");
   cmd->add_option("--time-scale", a->time_scale, "with --bench: run K times faster (K >= 1)")
       ->check(CLI::Range(1.0, 1000.0));
+  cmd->add_flag("--motion", a->motion, "with --bench: the sensor moves by itself along a slow smooth trajectory");
+  cmd->add_option("--motion-amplitude-deg", a->motion_config.amplitude_deg, "with --motion: the table's largest swing")
+      ->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--motion-period-s", a->motion_config.period_s, "with --motion: the slowest axis' period")
+      ->check(CLI::Range(1.0, 1e6));
   cmd->add_option("--out", a->out, "with --bench: folder for truth.json (default /tmp/tsattitude-bench-SEED)");
   return [a] { return runDevices(*a); };
 }
