@@ -9,10 +9,16 @@ calibration: /etc/tsattitude/calibration.yaml
 # a known true pose moving slowly, for self-tests and benchmarks).
 source: devices
 
+# Each device runs on its own thread; a device that hangs up is reopened with backoff, its health is in `status`
+# (docs/daemon.md "The devices"). A port is a device path (better a /dev/serial/by-id/ link, stable across
+# re-plugging) or HOST:PORT of a serial device server.
 devices:
-  total_station: {port: /dev/ttyUSB0, protocol: geocom, baud: 19200}      # Leica GeoCOM, ATR locked on the prism
+  # Leica GeoCOM: the daemon switches LOCK (and ATR) on, finds the prism (FineAdjust, LockIn), starts continuous
+  # distance tracking, and re-acquires the prism when the lock is lost.
+  total_station: {port: /dev/ttyUSB0, protocol: geocom, baud: 19200}
   inclinometer: {port: /dev/ttyUSB1, protocol: jewell-ascii, baud: 9600}  # jewell-ascii | bcd68 | nivel
-  camera: {source: "aravis:TS-attitude-camera"}   # aravis:NAME | v4l2:/dev/video0 | replay:DIR
+  # aravis:NAME (device id, serial or IPv4 address) | v4l2:/dev/video0 | replay:DIR
+  camera: {source: "aravis:TS-attitude-camera"}
 
 # Only with source: synthetic.
 synthetic:
