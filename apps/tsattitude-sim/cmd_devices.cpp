@@ -10,11 +10,24 @@
 // --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
 // for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
 // "nenh_m": [N, E, H]}, the body's attitude and the prism's position in the station frame on CLOCK_MONOTONIC.
+// --control FIFO: a named pipe the simulator creates and reads fault commands from, one a line (docs/simulator.md):
+//   lock-lost | spot-hidden | spot-shown | inclinometer-silent | inclinometer-back |
+//   station-hangup MS | inclinometer-hangup MS (unplugged for MS ms; −1: until station-back / inclinometer-plugged) |
+//   station-garbled | station-clean | inclinometer-garbled | inclinometer-clean | station-silent | station-talk |
+//   inclinometer-offset X_DEG Y_DEG | station-override D_M HZ_RAD V_RAD (nan: keep; --motion only) |
+//   station-normal | camera-stop | camera-start | camera-packet-loss RATIO
+#include <fcntl.h>
 #include <poll.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
+#include <cerrno>
+#include <cmath>
 #include <csignal>
+#include <cstring>
+#include <sstream>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -48,6 +61,7 @@ struct DevicesArgs {
   double time_scale = 1.0;
   std::string out;
   bool motion = false;
+  std::string control;
   sim::BenchMotion motion_config;
 };
 
@@ -171,8 +185,85 @@ int runDevices(const DevicesArgs& a) {
   } else {
     std::cout << instruments.describeJson() << std::endl;
   }
+  // The control FIFO (opened read-write so that a writer closing it never gives EOF).
+  int control = -1;
+  std::string control_buffer;
+  if (!a.control.empty()) {
+    ::unlink(a.control.c_str());
+    if (::mkfifo(a.control.c_str(), 0600) != 0 ||
+        (control = ::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC)) < 0) {
+      log::error("sim", a.control + ": " + std::strerror(errno));
+      return 1;
+    }
+  }
+  auto command = [&](const std::string& text) {
+    std::istringstream in(text);
+    std::string c;
+    in >> c;
+    auto number = [&in](double fallback) {
+      std::string v;
+      if (!(in >> v)) return fallback;
+      if (v == "nan") return std::nan("");
+      char* end = nullptr;
+      const double d = std::strtod(v.c_str(), &end);
+      return end && *end == 0 ? d : fallback;
+    };
+    if (c == "lock-lost") {
+      instruments.totalStation().loseLock();
+    } else if (c == "spot-hidden" && world) {
+      world->setSpotHidden(true);
+    } else if (c == "spot-shown" && world) {
+      world->setSpotHidden(false);
+    } else if (c == "inclinometer-silent") {
+      instruments.inclinometer().setSilent(true);
+    } else if (c == "inclinometer-back") {
+      instruments.inclinometer().setSilent(false);
+    } else if (c == "station-hangup") {
+      instruments.totalStation().hangUp(int(number(-1)));
+    } else if (c == "inclinometer-hangup") {
+      instruments.inclinometer().hangUp(int(number(-1)));
+    } else if (c == "station-back") {
+      instruments.totalStation().comeBack();
+    } else if (c == "inclinometer-plugged") {
+      instruments.inclinometer().comeBack();
+    } else if (c == "station-garbled" || c == "station-clean") {
+      instruments.totalStation().setGarbled(c == "station-garbled");
+    } else if (c == "inclinometer-garbled" || c == "inclinometer-clean") {
+      instruments.inclinometer().setGarbled(c == "inclinometer-garbled");
+    } else if (c == "station-silent" || c == "station-talk") {
+      instruments.totalStation().setSilent(c == "station-silent");
+    } else if (c == "inclinometer-offset") {
+      const double x = number(0), y = number(0);
+      instruments.inclinometer().setOffsetDeg(x, y);
+    } else if (c == "station-override" && moving) {
+      const double d = number(std::nan("")), hz = number(std::nan("")), v = number(std::nan(""));
+      moving->overrideStation(d, hz, v);
+    } else if (c == "station-normal" && moving) {
+      moving->overrideStation(std::nan(""), std::nan(""), std::nan(""));
+    } else if (c == "camera-stop" && camera) {
+      camera->stop();
+    } else if (c == "camera-start" && camera) {
+      if (auto s = camera->start(); !s) log::error("sim", s.message());
+    } else if (c == "camera-packet-loss" && camera) {
+      camera->setPacketLossRatio(number(0));
+    } else {
+      log::warning("sim", a.control + ": unknown command '" + text + "'");
+      return;
+    }
+    log::info("sim", "fault: " + text);
+  };
   bool spot_hidden = false;
   while (!g_stop) {
+    if (control >= 0) {
+      char buf[256];
+      ssize_t got;
+      while ((got = ::read(control, buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
+      for (size_t nl; (nl = control_buffer.find('\n')) != std::string::npos;) {
+        const std::string line = control_buffer.substr(0, nl);
+        control_buffer.erase(0, nl + 1);
+        if (!line.empty()) command(line);
+      }
+    }
     ::poll(nullptr, 0, 10);  // the simulators run on their own threads
     if (motion_truth) {
       const MonoNs t = monotonicNowNs();
@@ -197,6 +288,10 @@ int runDevices(const DevicesArgs& a) {
   if (camera) camera->stop();
   instruments.stop();
   if (motion_truth) std::fclose(motion_truth);
+  if (control >= 0) {
+    ::close(control);
+    ::unlink(a.control.c_str());
+  }
   return 0;
 }
 
@@ -208,6 +303,7 @@ std::function<int()> setupDevices(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "with --bench: the instruments' noise seed");
   cmd->add_option("--time-scale", a->time_scale, "with --bench: run K times faster (K >= 1)")
       ->check(CLI::Range(1.0, 1000.0));
+  cmd->add_option("--control", a->control, "a FIFO to create and read fault commands from (docs/simulator.md)");
   cmd->add_flag("--motion", a->motion, "with --bench: the sensor moves by itself along a slow smooth trajectory");
   cmd->add_option("--motion-amplitude-deg", a->motion_config.amplitude_deg, "with --motion: the table's largest swing")
       ->check(CLI::Range(0.0, 10.0));

@@ -47,6 +47,8 @@ constexpr int kProtocolVersion = 1;
 // to look alive, rare enough to cost nothing.
 constexpr MonoNs kStatusPeriodNs = 1'000'000'000;
 constexpr size_t kLatencyWindow = 1024;
+// A latest pose older than this is not served by `pose` (a camera at ≥ 10 Hz has delivered ten frames since).
+constexpr MonoNs kPoseOutdatedNs = 1'000'000'000;
 
 std::string fnv1a64(const std::string& text) {
   std::uint64_t h = 1469598103934665603ull;
@@ -102,6 +104,7 @@ struct DeviceRecord {
   MonoNs last_sample_ns = -1;
   std::uint64_t samples = 0;
   std::uint32_t errors = 0;
+  nlohmann::json extra;  // device-specific counters (the camera's packets)
 };
 
 }  // namespace
@@ -326,6 +329,9 @@ void Daemon::Impl::syncDeviceHealth() {
   const DeviceReport c = devices->camera(), i = devices->inclinometer(), t = devices->station();
   camera.health = c.health;
   camera.errors = c.errors;
+  camera.extra = {{"frames_dropped", c.frames_dropped},     {"frames_incomplete", c.frames_incomplete},
+                  {"missing_packets", c.missing_packets}, {"resent_packets", c.resent_packets},
+                  {"reconnects", c.reconnects}};
   inclinometer.health = i.health;
   inclinometer.errors = i.errors;
   station.health = t.health;
@@ -468,7 +474,17 @@ void Daemon::Impl::onProtocolLine(ClientId id, std::string_view text) {
     syncDeviceHealth();
     server->send(id, line(status()));
   } else if (request == "pose") {
-    server->send(id, latest_pose_line);
+    // No frame for a while (the camera is gone): the last pose is history, not the current attitude.
+    const Pose* last = pipeline->latest();
+    const MonoNs age = last ? monotonicNowNs() - last->t_ns : 0;
+    if (last && age > kPoseOutdatedNs) {
+      server->send(id, line({{"type", "pose"},
+                             {"pose", nullptr},
+                             {"reason", "no frame for " + std::to_string(age / 1'000'000) + " ms"},
+                             {"last_seq", last->seq}}));
+    } else {
+      server->send(id, latest_pose_line);
+    }
   } else if (request == "history") {
     auto n = args.find("n");
     double want = 10;
@@ -604,6 +620,7 @@ nlohmann::json Daemon::Impl::deviceJson(const DeviceRecord& d, MonoNs now) const
                    {"errors", d.errors},
                    {"sample_age_ms", age < 0 ? nlohmann::json(nullptr) : nlohmann::json(age * 1e-6)}};
   if (h.state == DeviceState::kDeviceError) j["error_code"] = h.error_code;
+  if (d.extra.is_object()) j["counters"] = d.extra;
   return j;
 }
 

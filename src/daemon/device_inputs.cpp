@@ -241,19 +241,19 @@ void DeviceInputs::stationThread() {
                 errors(), "total station");
       continue;
     }
+    if (!m->distance_valid && m->return_code == 0) {
+      // The instrument says the distance is good, but it is not positive: a corrupt reading.
+      setHealth(station_, {DeviceState::kOutOfRange, 0, "slope distance " + fmt(m->slope_distance_m) + " m outside [" +
+                                                            fmt(kMinSlopeDistanceM) + ", " + fmt(kMaxSlopeDistanceM) + "] m"},
+                errors(), "total station");
+      continue;
+    }
     if (!m->distance_valid) {
-      // No distance: the lock is lost (1285) or the EDM has nothing yet. The angles go on as an unlocked sample,
-      // so poses are flagged not locked rather than stale, and the lock is asked for and re-acquired.
+      // No distance (1285 and the like: the lock is lost, or the EDM has nothing yet). The angles go on as an
+      // unlocked sample, so poses are flagged not locked rather than stale, and the lock is asked for.
       s.locked = false;
       push(s);
       auto lock = ts.lockStatus();
-      if (lock && *lock == devices::LockStatus::kLockedIn && m->slope_distance_m > 0) {
-        setHealth(station_, {DeviceState::kOutOfRange, m->return_code, "slope distance " + fmt(m->slope_distance_m) +
-                                                                           " m not valid (return code " +
-                                                                           std::to_string(m->return_code) + ")"},
-                  errors(), "total station");
-        continue;
-      }
       if (lock && *lock == devices::LockStatus::kLockedIn) continue;  // the EDM's first distance is on its way
       setHealth(station_, {DeviceState::kNoData, m->return_code,
                            std::string("not locked on the prism (") +
@@ -263,9 +263,9 @@ void DeviceInputs::stationThread() {
       tracking = false;
       continue;
     }
-    if (!(m->slope_distance_m > 0 && m->slope_distance_m <= kMaxSlopeDistanceM)) {
-      setHealth(station_, {DeviceState::kOutOfRange, 0, "slope distance " + fmt(m->slope_distance_m) +
-                                                            " m outside (0, " + fmt(kMaxSlopeDistanceM) + "] m"},
+    if (!(m->slope_distance_m >= kMinSlopeDistanceM && m->slope_distance_m <= kMaxSlopeDistanceM)) {
+      setHealth(station_, {DeviceState::kOutOfRange, 0, "slope distance " + fmt(m->slope_distance_m) + " m outside [" +
+                                                            fmt(kMinSlopeDistanceM) + ", " + fmt(kMaxSlopeDistanceM) + "] m"},
                 errors(), "total station");
       continue;
     }
@@ -389,6 +389,15 @@ void DeviceInputs::cameraThread() {
       s.reason = spotReason(r.flags);
     }
     f->reset();  // the buffer goes back to the pool before the hand-over
+    if ((seq & 15) == 0) {
+      const camera::SourceStats st = source->stats();
+      std::lock_guard<std::mutex> lock(mutex_);
+      camera_.report.frames_dropped = st.frames_dropped;
+      camera_.report.frames_incomplete = st.frames_incomplete;
+      camera_.report.missing_packets = st.missing_packets;
+      camera_.report.resent_packets = st.resent_packets;
+      camera_.report.reconnects = st.reconnects;
+    }
     s.delivered_ns = monotonicNowNs();
     frames_.push(s);
     setHealth(camera_, {DeviceState::kGood, 0, "streaming"}, errors, "camera");

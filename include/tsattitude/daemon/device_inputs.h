@@ -16,7 +16,7 @@
 // reply (error at most half the round trip, ≈ 10 ms for the station); a frame at its host completion time minus
 // half the exposure (the transfer time after the exposure is not known and not subtracted).
 // Plausibility: a reading outside what the instrument can measure (Hz outside [0, 2π), V outside [0, π], a
-// slope distance ≤ 0 or beyond kMaxSlopeDistanceM; the inclinometer's rated range, checked by its driver) is
+// slope distance outside [kMinSlopeDistanceM, kMaxSlopeDistanceM]; the inclinometer's rated range, checked by its driver) is
 // never handed on: the device's health becomes out_of_range with the value, and poses go stale.
 // Lifetime: start() … stop() (or destruction); stop() joins the threads (bounded by the drivers' timeouts).
 // Threading: drain() and the report accessors on the loop thread; everything else internal.
@@ -41,12 +41,18 @@ namespace tsattitude::daemon {
 // 10 km: beyond any total station's range on a prism (a TS15 measures to 3.5 km on one); a reading beyond is a
 // corrupt frame.
 inline constexpr double kMaxSlopeDistanceM = 10000.0;
+// 0.5 m: below every total station's shortest EDM distance on a prism (1.5 m for a TS15); a shorter one is a
+// zero or corrupt reading.
+inline constexpr double kMinSlopeDistanceM = 0.5;
 
 struct DeviceReport {
   DeviceHealth health;
   std::string source;
   std::uint32_t errors = 0;
-  std::string detail;  // e.g. the camera's describe() and its packet counters
+  std::string detail;  // the camera's describe()
+  // The camera's counters (FrameSource stats): frames lost between camera and consumer, incomplete frames,
+  // GigE packets never received and received after a resend request, reconnections.
+  std::uint64_t frames_dropped = 0, frames_incomplete = 0, missing_packets = 0, resent_packets = 0, reconnects = 0;
 };
 
 class DeviceInputs {

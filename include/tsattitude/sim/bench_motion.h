@@ -9,11 +9,15 @@
 // attitude a user is given": the body frame is the table frame): station_from_body = station_from_base ·
 // table_from_base(α, β, γ)ᵀ, its yaw, pitch, roll by model::yawPitchRoll, and p = d · beamInStation(Hz, V) of the
 // noise-free station reading.
-// Threading: immutable after construction; every method may be called from any thread. Units: degrees, metres.
+// Faults for the daemon's tests: the station's readings can be overridden by absurd values (a distance, Hz or V
+// the instrument cannot give), until cleared; the truth stays the geometry's.
+// Threading: every method may be called from any thread (the overrides are atomic). Units: degrees, metres.
 #pragma once
 
 #include <Eigen/Core>
 
+#include <atomic>
+#include <limits>
 #include <optional>
 
 #include "tsattitude/base/clock.h"
@@ -42,7 +46,16 @@ class MovingBenchWorld final : public InstrumentWorld {
   std::optional<Eigen::Vector2d> spot(MonoNs t) const;
   MotionTruth truth(MonoNs t) const;
 
+  // NaN clears an override.
+  void overrideStation(double slope_distance_m, double hz_rad, double v_rad) {
+    distance_override_ = slope_distance_m;
+    hz_override_ = hz_rad;
+    v_override_ = v_rad;
+  }
+
  private:
+  static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+  std::atomic<double> distance_override_{kNone}, hz_override_{kNone}, v_override_{kNone};
   const BenchWorld& world_;
   BenchMotion motion_;
   MonoNs start_ns_;

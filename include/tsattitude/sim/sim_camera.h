@@ -81,6 +81,10 @@ class SimCamera {
   Status start();  // appear on the network (GVCP on interface_address:3956)
   void stop();     // vanish
   bool running() const;
+  // Aravis's fake camera drops this fraction of its GVSP packets (its "gvsp-lost-ratio" property; the receiver
+  // then asks for resends, or loses the frame): packet loss on the link, for the daemon's fault tests. Kept across
+  // stop/start.
+  void setPacketLossRatio(double ratio);
 
   std::optional<RenderedFrame> rendered(std::uint64_t frame_id) const;
   std::uint64_t framesRendered() const;

@@ -28,7 +28,13 @@ TableAngles MovingBenchWorld::tableAt(MonoNs t) const {
   return TableAngles{a[0], a[1], a[2]};
 }
 
-StationTruth MovingBenchWorld::station(const TableAngles&, MonoNs t) const { return world_.station(tableAt(t), t); }
+StationTruth MovingBenchWorld::station(const TableAngles&, MonoNs t) const {
+  StationTruth s = world_.station(tableAt(t), t);
+  if (const double d = distance_override_; !std::isnan(d)) s.slope_distance_m = d;
+  if (const double h = hz_override_; !std::isnan(h)) s.hz_rad = h;
+  if (const double v = v_override_; !std::isnan(v)) s.v_rad = v;
+  return s;
+}
 
 InclinationTruth MovingBenchWorld::inclination(const TableAngles&, MonoNs t) const {
   return world_.inclination(tableAt(t), t);

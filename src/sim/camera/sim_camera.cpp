@@ -19,6 +19,7 @@ struct SimCamera::Impl {
   SimCameraConfig config;
   TruthFunction truth;
   ArvGvFakeCamera* gv_camera = nullptr;
+  double packet_loss_ratio = 0.0;
 
   // Rendering state, touched only on the fake camera's thread (and by start() before it runs).
   std::mt19937_64 rng;
@@ -214,7 +215,13 @@ Status SimCamera::start() {
   impl_->rebuildBank(c.width, c.height, 1.0, 1.0 / c.electrons_per_dn, c.mono16);
   arv_fake_camera_set_fill_pattern(fake, &Impl::fill, impl_.get());
   impl_->gv_camera = gv;
+  if (impl_->packet_loss_ratio > 0.0) g_object_set(gv, "gvsp-lost-ratio", impl_->packet_loss_ratio, nullptr);
   return {};
+}
+
+void SimCamera::setPacketLossRatio(double ratio) {
+  impl_->packet_loss_ratio = ratio;
+  if (impl_->gv_camera != nullptr) g_object_set(impl_->gv_camera, "gvsp-lost-ratio", ratio, nullptr);
 }
 
 void SimCamera::stop() {
