@@ -12,9 +12,17 @@
 // Which frames a run averages depends on when its settle check ends; --camera-noise-period P (P = the frames a pose
 // averages) makes the frames at a pose cycle through P noise realisations, so any P consecutive frames are the same
 // P images and the pose's averaged centroid is the same number in every run (statistically P independent frames).
+// --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
+// --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
+// for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
+// "nenh_m": [N, E, H]}, the body's attitude and the prism's position in the station frame on CLOCK_MONOTONIC.
 // --control FIFO: a named pipe the simulator creates and reads fault commands from, one a line (docs/simulator.md):
 //   lock-lost | spot-hidden | spot-shown | interlock-open (held open) | interlock-trip (momentary) |
-//   interlock-release | inclinometer-silent | inclinometer-back
+//   interlock-release | inclinometer-silent | inclinometer-back |
+//   station-hangup MS | inclinometer-hangup MS (unplugged for MS ms; −1: until station-back / inclinometer-plugged) |
+//   station-garbled | station-clean | inclinometer-garbled | inclinometer-clean | station-silent | station-talk |
+//   inclinometer-offset X_DEG Y_DEG | station-override D_M HZ_RAD V_RAD (nan: keep; --motion only) |
+//   station-normal | camera-stop | camera-start | camera-packet-loss RATIO
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/stat.h>
@@ -23,8 +31,11 @@
 #include <nlohmann/json.hpp>
 
 #include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstring>
+#include <sstream>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -35,6 +46,7 @@
 #include "tsattitude/base/parse.h"
 #include "tsattitude/base/unique_fd.h"
 #include "tsattitude/sim/bench.h"
+#include "tsattitude/sim/bench_motion.h"
 #include "tsattitude/sim/bench_world.h"
 #include "tsattitude/sim/devices/instruments.h"
 #include "tsattitude/sim/devices/keyed_noise.h"
@@ -61,6 +73,8 @@ struct DevicesArgs {
   std::string control;
   int camera_noise_period = 0;
   double camera_fps = 100.0;
+  bool motion = false;
+  sim::BenchMotion motion_config;
 };
 
 int scaledMs(int ms, double k) { return std::max(0, int(std::lround(ms / k))); }
@@ -76,7 +90,9 @@ int runDevices(const DevicesArgs& a) {
     config = *loaded;
   }
   std::unique_ptr<sim::BenchWorld> world;
-  std::string truth_path;
+  std::unique_ptr<sim::MovingBenchWorld> moving;
+  std::string truth_path, motion_truth_path;
+  std::FILE* motion_truth = nullptr;
   if (a.bench) {
     const double k = a.time_scale;
     for (auto& l : config.table_limits) {
@@ -109,6 +125,19 @@ int runDevices(const DevicesArgs& a) {
       return 1;
     }
     world = std::make_unique<sim::BenchWorld>(bench.truth);
+    if (a.motion) {
+      if (auto s = sim::writeBench(*rec, out); !s) {
+        log::error("sim", s.message());
+        return 1;
+      }
+      moving = std::make_unique<sim::MovingBenchWorld>(*world, a.motion_config, monotonicNowNs());
+      motion_truth_path = std::filesystem::absolute(std::filesystem::path(out) / "motion-truth.jsonl").string();
+      motion_truth = std::fopen(motion_truth_path.c_str(), "w");
+      if (motion_truth == nullptr) {
+        log::error("sim", motion_truth_path + ": cannot write");
+        return 1;
+      }
+    }
   }
   struct sigaction sa{};
   sa.sa_handler = onSignal;
@@ -120,7 +149,8 @@ int runDevices(const DevicesArgs& a) {
   struct sigaction su2{};
   su2.sa_handler = onUsr2;
   sigaction(SIGUSR2, &su2, nullptr);
-  sim::SimulatedInstruments instruments(config, world.get());
+  sim::SimulatedInstruments instruments(config, moving ? static_cast<const sim::InstrumentWorld*>(moving.get())
+                                                      : static_cast<const sim::InstrumentWorld*>(world.get()));
   if (auto s = instruments.start(); !s) {
     log::error("sim", s.message());
     return 1;
@@ -135,8 +165,9 @@ int runDevices(const DevicesArgs& a) {
     cc.mono16 = true;  // the spot (2e5 e⁻, σ 1.5 px: ≈ 14000 e⁻ at its peak) fits Mono16 at 1 e⁻/DN unsaturated
     sim::BenchWorld* w = world.get();
     sim::TableMotion* motion = &instruments.tableMotion();
-    auto cam = sim::SimCamera::create(cc, [w, motion](MonoNs t) -> std::optional<sim::SpotTruth> {
-      const auto uv = w->spot(motion->angles(t));
+    const sim::MovingBenchWorld* mv = moving.get();
+    auto cam = sim::SimCamera::create(cc, [w, motion, mv](MonoNs t) -> std::optional<sim::SpotTruth> {
+      const auto uv = mv ? mv->spot(t) : w->spot(motion->angles(t));
       if (!uv) return std::nullopt;
       sim::SpotTruth s;
       s.u_px = uv->x();
@@ -176,26 +207,37 @@ int runDevices(const DevicesArgs& a) {
     j["truth"] = truth_path;
     j["time_scale"] = a.time_scale;
     j["seed"] = a.seed;
+    if (moving) {
+      j["motion_truth"] = motion_truth_path;
+      j["calibration"] = std::filesystem::absolute(std::filesystem::path(truth_path).parent_path() / "truth-calibration.yaml").string();
+    }
     std::cout << j.dump() << std::endl;
   } else {
     std::cout << instruments.describeJson() << std::endl;
   }
   // The control FIFO (opened read-write so that a writer closing it never gives EOF).
-  UniqueFd control;
+  int control = -1;
   std::string control_buffer;
   if (!a.control.empty()) {
     ::unlink(a.control.c_str());
-    if (::mkfifo(a.control.c_str(), 0600) != 0) {
-      log::error("sim", a.control + ": mkfifo: " + std::strerror(errno));
-      return 1;
-    }
-    control.reset(::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC));
-    if (!control.valid()) {
-      log::error("sim", a.control + ": open: " + std::strerror(errno));
+    if (::mkfifo(a.control.c_str(), 0600) != 0 ||
+        (control = ::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC)) < 0) {
+      log::error("sim", a.control + ": " + std::strerror(errno));
       return 1;
     }
   }
-  auto command = [&](const std::string& c) {
+  auto command = [&](const std::string& text) {
+    std::istringstream in(text);
+    std::string c;
+    in >> c;
+    auto number = [&in](double fallback) {
+      std::string v;
+      if (!(in >> v)) return fallback;
+      if (v == "nan") return std::nan("");
+      char* end = nullptr;
+      const double d = std::strtod(v.c_str(), &end);
+      return end && *end == 0 ? d : fallback;
+    };
     if (c == "lock-lost") {
       instruments.totalStation().loseLock();
     } else if (c == "spot-hidden" && world) {
@@ -212,25 +254,61 @@ int runDevices(const DevicesArgs& a) {
       instruments.inclinometer().setSilent(true);
     } else if (c == "inclinometer-back") {
       instruments.inclinometer().setSilent(false);
+    } else if (c == "station-hangup") {
+      instruments.totalStation().hangUp(int(number(-1)));
+    } else if (c == "inclinometer-hangup") {
+      instruments.inclinometer().hangUp(int(number(-1)));
+    } else if (c == "station-back") {
+      instruments.totalStation().comeBack();
+    } else if (c == "inclinometer-plugged") {
+      instruments.inclinometer().comeBack();
+    } else if (c == "station-garbled" || c == "station-clean") {
+      instruments.totalStation().setGarbled(c == "station-garbled");
+    } else if (c == "inclinometer-garbled" || c == "inclinometer-clean") {
+      instruments.inclinometer().setGarbled(c == "inclinometer-garbled");
+    } else if (c == "station-silent" || c == "station-talk") {
+      instruments.totalStation().setSilent(c == "station-silent");
+    } else if (c == "inclinometer-offset") {
+      const double x = number(0), y = number(0);
+      instruments.inclinometer().setOffsetDeg(x, y);
+    } else if (c == "station-override" && moving) {
+      const double d = number(std::nan("")), hz = number(std::nan("")), v = number(std::nan(""));
+      moving->overrideStation(d, hz, v);
+    } else if (c == "station-normal" && moving) {
+      moving->overrideStation(std::nan(""), std::nan(""), std::nan(""));
+    } else if (c == "camera-stop" && camera) {
+      camera->stop();
+    } else if (c == "camera-start" && camera) {
+      if (auto s = camera->start(); !s) log::error("sim", s.message());
+    } else if (c == "camera-packet-loss" && camera) {
+      camera->setPacketLossRatio(number(0));
     } else {
-      log::warning("sim", a.control + ": unknown command '" + c + "'");
+      log::warning("sim", a.control + ": unknown command '" + text + "'");
       return;
     }
-    log::info("sim", "fault: " + c);
+    log::info("sim", "fault: " + text);
   };
   bool spot_hidden = false;
   while (!g_stop) {
-    if (control.valid()) {
+    if (control >= 0) {
       char buf[256];
       ssize_t got;
-      while ((got = ::read(control.get(), buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
+      while ((got = ::read(control, buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
       for (size_t nl; (nl = control_buffer.find('\n')) != std::string::npos;) {
-        std::string line(trim(std::string_view(control_buffer).substr(0, nl)));
+        const std::string line = control_buffer.substr(0, nl);
         control_buffer.erase(0, nl + 1);
         if (!line.empty()) command(line);
       }
     }
     ::poll(nullptr, 0, 10);  // the simulators run on their own threads
+    if (motion_truth) {
+      const MonoNs t = monotonicNowNs();
+      const sim::MotionTruth m = moving->truth(t);
+      std::fprintf(motion_truth, "{\"mono_ns\":%lld,\"ypr_deg\":[%.10f,%.10f,%.10f],\"nenh_m\":[%.7f,%.7f,%.7f]}\n",
+                   static_cast<long long>(t), m.ypr_deg[0], m.ypr_deg[1], m.ypr_deg[2], m.nenh_m[0], m.nenh_m[1],
+                   m.nenh_m[2]);
+      std::fflush(motion_truth);
+    }
     if (g_lose_lock) {
       g_lose_lock = 0;
       instruments.totalStation().loseLock();
@@ -245,7 +323,11 @@ int runDevices(const DevicesArgs& a) {
   }
   if (camera) camera->stop();
   instruments.stop();
-  if (!a.control.empty()) ::unlink(a.control.c_str());
+  if (motion_truth) std::fclose(motion_truth);
+  if (control >= 0) {
+    ::close(control);
+    ::unlink(a.control.c_str());
+  }
   return 0;
 }
 
@@ -264,6 +346,11 @@ std::function<int()> setupDevices(CLI::App& app) {
   cmd->add_option("--camera-fps", a->camera_fps, "with --bench: the camera's frame rate (default 100)")
       ->check(CLI::Range(1.0, 400.0));
   cmd->add_option("--control", a->control, "a FIFO to create and read fault commands from (docs/simulator.md)");
+  cmd->add_flag("--motion", a->motion, "with --bench: the sensor moves by itself along a slow smooth trajectory");
+  cmd->add_option("--motion-amplitude-deg", a->motion_config.amplitude_deg, "with --motion: the table's largest swing")
+      ->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--motion-period-s", a->motion_config.period_s, "with --motion: the slowest axis' period")
+      ->check(CLI::Range(1.0, 1e6));
   cmd->add_option("--out", a->out, "with --bench: folder for truth.json (default /tmp/tsattitude-bench-SEED)");
   return [a] { return runDevices(*a); };
 }

@@ -22,6 +22,7 @@
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/log.h"
+#include "tsattitude/daemon/device_inputs.h"
 #include "tsattitude/daemon/event_loop.h"
 #include "tsattitude/daemon/frame_queue.h"
 #include "tsattitude/daemon/pipeline.h"
@@ -47,6 +48,8 @@ constexpr int kProtocolVersion = 1;
 // to look alive, rare enough to cost nothing.
 constexpr MonoNs kStatusPeriodNs = 1'000'000'000;
 constexpr size_t kLatencyWindow = 1024;
+// A latest pose older than this is not served by `pose` (a camera at ≥ 10 Hz has delivered ten frames since).
+constexpr MonoNs kPoseOutdatedNs = 1'000'000'000;
 
 std::string fnv1a64(const std::string& text) {
   std::uint64_t h = 1469598103934665603ull;
@@ -102,6 +105,7 @@ struct DeviceRecord {
   MonoNs last_sample_ns = -1;
   std::uint64_t samples = 0;
   std::uint32_t errors = 0;
+  nlohmann::json extra;  // device-specific counters (the camera's packets)
 };
 
 }  // namespace
@@ -141,6 +145,7 @@ struct Daemon::Impl {
   size_t latency_count = 0;
 
   std::optional<SyntheticSensor> synthetic;
+  std::unique_ptr<DeviceInputs> devices;
   std::thread camera_thread;
   std::atomic<bool> stop_camera{false};
   std::mt19937_64 inclinometer_rng, station_rng;
@@ -159,12 +164,14 @@ struct Daemon::Impl {
   std::string gpsdDevices() const;
   void statusTick();
   void startSynthetic();
+  void syncDeviceHealth();
   void cameraThread(SyntheticSensor sensor, double rate_hz, double latency_ms, std::uint64_t seed);
 };
 
 Daemon::Daemon() : impl_(std::make_unique<Impl>()) {}
 
 Daemon::~Daemon() {
+  if (impl_->devices) impl_->devices->stop();
   impl_->stop_camera = true;
   if (impl_->camera_thread.joinable()) impl_->camera_thread.join();
 }
@@ -178,11 +185,18 @@ Status Daemon::init(const formats::DaemonConfig& config, const DaemonOptions& op
 int Daemon::run() {
   Impl& d = *impl_;
   if (d.config.source == "synthetic") d.startSynthetic();
+  if (d.devices) {
+    if (Status s = d.devices->start(); !s) {
+      log::error(kLog, s.message());
+      return 1;
+    }
+  }
   const std::string ready = "READY=1\nSTATUS=serving on " + d.config.server.bind + ":" +
                             std::to_string(d.server->port());
   sd_notify(0, ready.c_str());
   d.loop.run();
   sd_notify(0, "STOPPING=1");
+  if (d.devices) d.devices->stop();
   d.stop_camera = true;
   if (d.camera_thread.joinable()) d.camera_thread.join();
   log::notice(kLog, "stopped");
@@ -278,14 +292,26 @@ Status Daemon::Impl::init() {
       r->source = "synthetic";
     }
   } else {
-    // The device drivers are not in this build yet: say so per device, serve status, flag every pose.
+    // The instruments and the camera, each on its own thread; samples reach the pipeline here, on the loop.
+    devices = std::make_unique<DeviceInputs>(config, *queue);
     camera.source = config.camera.source;
     inclinometer.source = config.inclinometer.protocol + ":" + config.inclinometer.port;
     station.source = config.total_station.protocol + ":" + config.total_station.port;
-    for (DeviceRecord* r : {&camera, &inclinometer, &station}) {
-      r->health = {DeviceState::kNotConnected, 0, "no driver for '" + r->source + "' in this build of tsattituded"};
-      log::warning(kLog, r->health.reason);
-    }
+    s = loop.addFd(devices->fd(), EPOLLIN, [this](std::uint32_t) {
+      devices->drain(
+          [this](const InclinometerSample& i) {
+            pipeline->addInclinometer(i);
+            inclinometer.last_sample_ns = i.t_ns;
+            ++inclinometer.samples;
+          },
+          [this](const StationSample& t) {
+            pipeline->addStation(t);
+            station.last_sample_ns = t.t_ns;
+            ++station.samples;
+          });
+    });
+    if (!s) return s;
+    syncDeviceHealth();
   }
 
   loop.addTimer(monotonicNowNs() + kStatusPeriodNs, kStatusPeriodNs, [this] { statusTick(); });
@@ -297,6 +323,20 @@ Status Daemon::Impl::init() {
     log::info(kLog, "watchdog every " + std::to_string(period / 1'000'000) + " ms");
   }
   return {};
+}
+
+void Daemon::Impl::syncDeviceHealth() {
+  if (!devices) return;
+  const DeviceReport c = devices->camera(), i = devices->inclinometer(), t = devices->station();
+  camera.health = c.health;
+  camera.errors = c.errors;
+  camera.extra = {{"frames_dropped", c.frames_dropped},     {"frames_incomplete", c.frames_incomplete},
+                  {"missing_packets", c.missing_packets}, {"resent_packets", c.resent_packets},
+                  {"reconnects", c.reconnects}};
+  inclinometer.health = i.health;
+  inclinometer.errors = i.errors;
+  station.health = t.health;
+  station.errors = t.errors;
 }
 
 void Daemon::Impl::startSynthetic() {
@@ -414,11 +454,23 @@ void Daemon::Impl::onProtocolLine(ClientId id, std::string_view text) {
                              {"protocol", kProtocolVersion}}));
       return;
     case RequestKind::kStatus:
+      syncDeviceHealth();
       server->send(id, line(status()));
       return;
-    case RequestKind::kPose:
-      server->send(id, latest_pose_line);
+    case RequestKind::kPose: {
+      // No frame for a while (the camera is gone): the last pose is history, not the current attitude.
+      const Pose* last = pipeline->latest();
+      const MonoNs age = last ? monotonicNowNs() - last->t_ns : 0;
+      if (last && age > kPoseOutdatedNs) {
+        server->send(id, line({{"type", "pose"},
+                               {"pose", nullptr},
+                               {"reason", "no frame for " + std::to_string(age / 1'000'000) + " ms"},
+                               {"last_seq", last->seq}}));
+      } else {
+        server->send(id, latest_pose_line);
+      }
       return;
+    }
     case RequestKind::kHistory: {
       const size_t count = static_cast<size_t>(std::min<std::uint64_t>(pipeline->historySize(), req.history_n));
       nlohmann::json poses = nlohmann::json::array();
@@ -504,6 +556,7 @@ nlohmann::json Daemon::Impl::deviceJson(const DeviceRecord& d, MonoNs now) const
                    {"errors", d.errors},
                    {"sample_age_ms", age < 0 ? nlohmann::json(nullptr) : nlohmann::json(age * 1e-6)}};
   if (h.state == DeviceState::kDeviceError) j["error_code"] = h.error_code;
+  if (d.extra.is_object()) j["counters"] = d.extra;
   return j;
 }
 
@@ -556,6 +609,7 @@ nlohmann::json Daemon::Impl::status() const {
 }
 
 void Daemon::Impl::statusTick() {
+  syncDeviceHealth();
   const MonoNs now = monotonicNowNs();
   if (rate_t_prev > 0) frame_rate_hz = static_cast<double>(frames - rate_frames_prev) / ((now - rate_t_prev) * 1e-9);
   rate_t_prev = now;

@@ -23,3 +23,15 @@ target_compile_definitions(daemon_wall_clock_test PRIVATE TSATTITUDE_WALL_SHIFT_
 add_dependencies(daemon_wall_clock_test tsattituded wall_clock_shift)
 # The two ports' request parsers (also fuzzed: tests/fuzz/protocol_request_fuzz, gpsd_request_fuzz).
 tsattitude_add_test(daemon_requests_test SOURCES requests_test.cpp DEPS tsattitude::daemon nlohmann_json::nlohmann_json)
+# Against the virtual sensor (tsattitude-sim devices --bench --motion): the fake GigE camera binds 127.0.0.1:3956,
+# so these hold RESOURCE_LOCK gige_loopback. Not THREADED: the programs they run stream through Aravis, whose
+# threads synchronise inside glib, invisible to ThreadSanitizer.
+tsattitude_add_test(daemon_devices_e2e_test SOURCES devices_e2e_test.cpp DEPS tsattitude::base
+  nlohmann_json::nlohmann_json TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_devices_e2e_test tsattituded tsattitude-sim)
+tsattitude_add_test(daemon_demo_test SOURCES demo_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
+  TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_demo_test tsattituded tsattitude-sim tsattitude)
+tsattitude_add_test(daemon_devices_fault_test SOURCES devices_fault_test.cpp DEPS tsattitude::base
+  nlohmann_json::nlohmann_json TIMEOUT 240 LABELS fault RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_devices_fault_test tsattituded tsattitude-sim)
