@@ -103,7 +103,7 @@ Result<YAML::Node> loadYaml(const std::string& text, const std::string& source) 
                      std::to_string(kMaxYamlDepth) + " levels");
   }
   // The scan is a heuristic; what bounds the recursion in the end is yaml-cpp's own guard (DeepRecursion, a
-  // ParserException, at a few hundred levels in 0.7.0), tested on a 1 MiB stack.
+  // ParserException, at about 500 levels in 0.7.0), tested on a 1 MiB stack.
   return loadDirectly(text, source);
 }
 

@@ -1,6 +1,6 @@
 // Loading YAML text for the formats module's readers (private to src/formats): never throws, and bad nesting
 // gets a clear error. yaml-cpp's parser recurses once per nesting level; 0.7.0 stops at a few hundred levels with
-// DeepRecursion ("bad file" at line 1, column 1), older versions ran out of stack. Here a pre-scan rejects
+// DeepRecursion (about 500 levels, "bad file"), older versions ran out of stack. Here a pre-scan rejects
 // nesting deeper than kMaxYamlDepth naming the line, and every exception (of any type) becomes an error naming
 // the file (and line and column where yaml-cpp gives them).
 #pragma once

@@ -1,5 +1,5 @@
 // Bad YAML gives an error naming the file and line, never a crash: deep nesting (yaml-cpp recurses per level;
-// 0.7.0's own guard stops it with an unhelpful "bad file" at line 1), here on a small stack, and the inputs found
+// 0.7.0's own guard stops it at about 500 with an unhelpful "bad file"), here on a small stack, and the inputs found
 // for the fuzz targets (tests/fuzz/calibration_yaml_fuzz, daemon_config_fuzz).
 #include <gtest/gtest.h>
 #include <pthread.h>
