@@ -53,10 +53,11 @@ inline nlohmann::json lastJsonLine(const std::string& out) {
 // spare for a frame's way to the host) see the table exactly at its demand, so the pose-keyed readings are the same
 // bits in every run with the seed. Output under /dev/shm when there is one (the journal's fsync per row is then
 // cheap; tests/calib/journal_test.cpp covers what fsync guarantees).
+// The folder is unique to this process: other checkouts' test runs may run the same tests at the same time.
 inline fs::path outDir(const std::string& name) {
   std::error_code ec;
   const fs::path base = fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm") : fs::temp_directory_path();
-  return base / name;
+  return base / (name + "-" + std::to_string(::getpid()));
 }
 
 inline std::string demo(const std::string& args, const fs::path& out) {
