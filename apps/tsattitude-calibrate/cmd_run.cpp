@@ -133,7 +133,9 @@ std::string configIdentity(const BenchConfigFile& c) {
 struct Stats {
   double mean = 0, spread = 0;
 };
-Stats stats(const std::vector<double>& x) {
+// Summed in sorted order, so that the same samples taken in another order give the same bits (a resumed run).
+Stats stats(std::vector<double> x) {
+  std::sort(x.begin(), x.end());
   Stats s;
   if (x.empty()) return s;
   for (double v : x) s.mean += v;
@@ -178,6 +180,7 @@ class Bench {
 
   // Error: the run cannot go on (the table will not move). A failed pose is a row with flags "failed".
   Result<calib::JournalRow> take(const Pose& p) {
+    last_inclinometer_silent_ = false;
     calib::JournalRow row;
     row.pose = p.index;
     auto& o = row.observation;
@@ -229,12 +232,14 @@ class Bench {
       // Steady inclinometer.
       std::vector<double> eta, mu;
       steady = false;
-      for (int t = 0; t < c_.steady_tries && !steady; ++t) {
+      bool silent = false;  // no reply: the sensor is silent, further tries would only wait their timeouts
+      for (int t = 0; t < c_.steady_tries && !steady && !silent; ++t) {
         eta.clear(), mu.clear();
         for (int k = 0; k < c_.inclinometer_samples; ++k) {
           auto s = inc_.read();
           if (!s) {
             why = s.message();
+            silent = why.find("no reply") != std::string::npos;
             break;
           }
           eta.push_back(s->x_rad), mu.push_back(s->y_rad);
@@ -243,11 +248,19 @@ class Bench {
         steady = stats(eta).spread <= c_.inclinometer_window_rad && stats(mu).spread <= c_.inclinometer_window_rad;
         if (!steady) why = "readings not steady";
       }
-      if (!steady) return fail("inclinometer: " + why);
-      // Frames exposed after the table settled.
+      if (!steady) {
+        last_inclinometer_silent_ = silent;
+        return fail("inclinometer: " + why);
+      }
+      last_inclinometer_silent_ = false;
+      // Frames exposed after the table settled: the first frame complete after the settle may have been exposed
+      // before it (it was in flight), so it is skipped; and the frames combined are consecutive (a gap in the
+      // camera's frame ids, a frame lost on the way, starts the count again).
       const MonoNs settled = monotonicNowNs();
       std::vector<double> us, vs;
       int seen = 0;
+      bool skipped_first = false;
+      std::uint64_t last_id = 0;
       const MonoNs deadline = settled + 10'000'000'000;
       while (seen < c_.frames && monotonicNowNs() < deadline) {
         auto f = cam_.nextFrame(2'000'000'000);
@@ -256,6 +269,14 @@ class Bench {
           continue;
         }
         if (!*f || (*f)->host_timestamp_ns < settled) continue;
+        const std::uint64_t id = (*f)->device_frame_id;
+        if (!skipped_first) {
+          skipped_first = true;
+          last_id = id;
+          continue;
+        }
+        if (((id - last_id) & 0xFFFF) != 1) seen = 0, us.clear(), vs.clear();
+        last_id = id;
         ++seen;
         const auto r = finder_->find((*f)->view());
         if (r.valid()) {
@@ -295,6 +316,8 @@ class Bench {
     }
     return fail("lock not regained after " + std::to_string(c_.pose_tries) + " tries");
   }
+  // Whether the last take() failed because the inclinometer did not answer at all.
+  bool inclinometerSilent() const { return last_inclinometer_silent_; }
 
  private:
   Status move(const calib::PlanPose& p) {
@@ -328,7 +351,12 @@ class Bench {
   devices::AclTable& table_;
   camera::FrameSource& cam_;
   std::unique_ptr<spot::SpotFinder> finder_;
+  bool last_inclinometer_silent_ = false;
 };
+
+// A silent inclinometer fails a pose (journalled with its reason); silent at this many poses in a row, the run ends
+// with a message instead of failing every pose that is left (that last pose is not journalled: --resume takes it).
+constexpr int kSilentPosesToStop = 3;
 
 int fail(const std::string& message) {
   std::cerr << "tsattitude-calibrate run: " << message << "\n";
@@ -413,7 +441,7 @@ int runBench(const RunArgs& a) {
   Bench bench(c, ts, inc, table, **cam);
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   const auto t0 = std::chrono::steady_clock::now();
-  int done = 0, todo = 0, faults = 0;
+  int done = 0, todo = 0, faults = 0, silent_poses = 0;
   for (const auto& r : journal->rows()) faults += r.failed() ? 1 : 0;
   for (const auto& p : poses) todo += taken.count(p.index) ? 0 : 1;
   int k = 0;
@@ -426,7 +454,19 @@ int runBench(const RunArgs& a) {
       return fail("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": " + row.message() +
                   " — the journal " + c.journal + " keeps every pose taken; fix the bench and run again with --resume");
     }
-    if (auto s = journal->append(*row); !s) return fail(s.message());
+    silent_poses = bench.inclinometerSilent() ? silent_poses + 1 : 0;
+    if (silent_poses >= kSilentPosesToStop) {
+      (void)(*cam)->stop();
+      return fail("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": the inclinometer (" +
+                  c.inclinometer_port + ") is silent at " + std::to_string(silent_poses) + " poses in a row (" +
+                  row->reason + ") — the journal " + c.journal +
+                  " keeps every pose taken; check its cable and power and run again with --resume");
+    }
+    if (auto s = journal->append(*row); !s) {
+      (void)(*cam)->stop();
+      return fail("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": " + s.message() +
+                  " — the run stops; the journal keeps every pose taken before; free space and run again with --resume");
+    }
     ++done;
     if (row->failed()) ++faults;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

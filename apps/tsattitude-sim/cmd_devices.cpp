@@ -6,16 +6,23 @@
 // table's current angles; the JSON line then also names the camera and truth.json (written into --out).
 // --time-scale K (≥ 1) runs the bench K times faster: table rates ×K and accelerations ×K², instrument latencies
 // ÷K, so a test need not wait real motion times (the instruments' noise is unchanged).
-// --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
-// --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
-// for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
-// "nenh_m": [N, E, H]}, the body's attitude and the prism's position in the station frame on CLOCK_MONOTONIC.
+// With --bench every instrument's noise is pose-keyed (sim/devices/keyed_noise.h): a function of (seed, the table's
+// demanded angles, the reading's index since the table was commanded there; for the camera, the frame's index since
+// the table's profile completed), so the same seed gives the same readings at a pose whatever happened before.
+// Which frames a run averages depends on when its settle check ends; --camera-noise-period P (P = the frames a pose
+// averages) makes the frames at a pose cycle through P noise realisations, so any P consecutive frames are the same
+// P images and the pose's averaged centroid is the same number in every run (statistically P independent frames).
 // --control FIFO: a named pipe the simulator creates and reads fault commands from, one a line (docs/simulator.md):
-//   lock-lost | spot-hidden | spot-shown | inclinometer-silent | inclinometer-back |
+//   lock-lost | spot-hidden | spot-shown | interlock-open (held open) | interlock-trip (momentary) |
+//   interlock-release | inclinometer-silent | inclinometer-back |
 //   station-hangup MS | inclinometer-hangup MS (unplugged for MS ms; −1: until station-back / inclinometer-plugged) |
 //   station-garbled | station-clean | inclinometer-garbled | inclinometer-clean | station-silent | station-talk |
 //   inclinometer-offset X_DEG Y_DEG | station-override D_M HZ_RAD V_RAD (nan: keep; --motion only) |
 //   station-normal | camera-stop | camera-start | camera-packet-loss RATIO
+// --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
+// --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
+// for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
+// "nenh_m": [N, E, H]}, the body's attitude and the prism's position in the station frame on CLOCK_MONOTONIC.
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/stat.h>
@@ -26,9 +33,9 @@
 #include <cerrno>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -36,10 +43,13 @@
 #include "command.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/log.h"
+#include "tsattitude/base/parse.h"
+#include "tsattitude/base/unique_fd.h"
 #include "tsattitude/sim/bench.h"
 #include "tsattitude/sim/bench_motion.h"
 #include "tsattitude/sim/bench_world.h"
 #include "tsattitude/sim/devices/instruments.h"
+#include "tsattitude/sim/devices/keyed_noise.h"
 #include "tsattitude/sim/sim_camera.h"
 
 namespace tsattitude::cli {
@@ -61,8 +71,10 @@ struct DevicesArgs {
   double time_scale = 1.0;
   std::string out;
   bool motion = false;
-  std::string control;
   sim::BenchMotion motion_config;
+  std::string control;
+  int camera_noise_period = 0;
+  double camera_fps = 100.0;
 };
 
 int scaledMs(int ms, double k) { return std::max(0, int(std::lround(ms / k))); }
@@ -95,6 +107,8 @@ int runDevices(const DevicesArgs& a) {
     // Per-seed noise of each instrument, distinct streams.
     config.total_station.seed = std::uint32_t(a.seed * 3 + 1);
     config.inclinometer.seed = std::uint32_t(a.seed * 3 + 2);
+    config.total_station.pose_keyed_noise = true;
+    config.inclinometer.pose_keyed_noise = true;
     sim::BenchConfig bench;
     bench.seed = a.seed;
     auto rec = sim::simulateBench(bench);  // for truth.json (the truth, the noise model, the floor)
@@ -147,7 +161,7 @@ int runDevices(const DevicesArgs& a) {
     cc.width = world->truth().width_px;
     cc.height = world->truth().height_px;
     cc.seed = a.seed * 3 + 3;
-    cc.frame_rate_hz = 100.0;  // a pose waits for frames exposed after it settled: less waiting
+    cc.frame_rate_hz = a.camera_fps;  // a pose waits for frames exposed after it settled: less waiting
     cc.mono16 = true;  // the spot (2e5 e⁻, σ 1.5 px: ≈ 14000 e⁻ at its peak) fits Mono16 at 1 e⁻/DN unsaturated
     sim::BenchWorld* w = world.get();
     sim::TableMotion* motion = &instruments.tableMotion();
@@ -165,6 +179,22 @@ int runDevices(const DevicesArgs& a) {
       return 1;
     }
     camera = std::move(*cam);
+    // The frame's noise: keyed by the pose and the frame's index since the table's profile completed there (runs on
+    // the fake camera's thread only, so the count needs no lock).
+    struct FrameCount {
+      std::uint64_t epoch = ~std::uint64_t{0};
+      std::uint64_t index = 0;
+    };
+    auto count = std::make_shared<FrameCount>();
+    const std::uint64_t seed = a.seed;
+    const std::uint64_t period = std::uint64_t(std::max(0, a.camera_noise_period));
+    camera->setNoiseSeedFunction([motion, count, seed, period](MonoNs t) -> std::optional<std::uint64_t> {
+      const auto d = motion->demand(t);
+      if (d.epoch != count->epoch) count->epoch = d.epoch, count->index = 0;
+      if (!d.complete) return std::nullopt;
+      const std::uint64_t k = count->index++;
+      return sim::poseNoiseKey(seed, d.angles, 3, period > 0 ? k % period : k);
+    });
     if (auto s = camera->start(); !s) {
       log::error("sim", s.message());
       return 1;
@@ -186,13 +216,17 @@ int runDevices(const DevicesArgs& a) {
     std::cout << instruments.describeJson() << std::endl;
   }
   // The control FIFO (opened read-write so that a writer closing it never gives EOF).
-  int control = -1;
+  UniqueFd control;
   std::string control_buffer;
   if (!a.control.empty()) {
     ::unlink(a.control.c_str());
-    if (::mkfifo(a.control.c_str(), 0600) != 0 ||
-        (control = ::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC)) < 0) {
-      log::error("sim", a.control + ": " + std::strerror(errno));
+    if (::mkfifo(a.control.c_str(), 0600) != 0) {
+      log::error("sim", a.control + ": mkfifo: " + std::strerror(errno));
+      return 1;
+    }
+    control.reset(::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC));
+    if (!control.valid()) {
+      log::error("sim", a.control + ": open: " + std::strerror(errno));
       return 1;
     }
   }
@@ -214,6 +248,12 @@ int runDevices(const DevicesArgs& a) {
       world->setSpotHidden(true);
     } else if (c == "spot-shown" && world) {
       world->setSpotHidden(false);
+    } else if (c == "interlock-open") {
+      instruments.table().holdInterlockOpen(true);
+    } else if (c == "interlock-trip") {
+      instruments.table().tripInterlock();
+    } else if (c == "interlock-release") {
+      instruments.table().holdInterlockOpen(false);
     } else if (c == "inclinometer-silent") {
       instruments.inclinometer().setSilent(true);
     } else if (c == "inclinometer-back") {
@@ -254,12 +294,12 @@ int runDevices(const DevicesArgs& a) {
   };
   bool spot_hidden = false;
   while (!g_stop) {
-    if (control >= 0) {
+    if (control.valid()) {
       char buf[256];
       ssize_t got;
-      while ((got = ::read(control, buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
+      while ((got = ::read(control.get(), buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
       for (size_t nl; (nl = control_buffer.find('\n')) != std::string::npos;) {
-        const std::string line = control_buffer.substr(0, nl);
+        std::string line(trim(std::string_view(control_buffer).substr(0, nl)));
         control_buffer.erase(0, nl + 1);
         if (!line.empty()) command(line);
       }
@@ -288,10 +328,7 @@ int runDevices(const DevicesArgs& a) {
   if (camera) camera->stop();
   instruments.stop();
   if (motion_truth) std::fclose(motion_truth);
-  if (control >= 0) {
-    ::close(control);
-    ::unlink(a.control.c_str());
-  }
+  if (!a.control.empty()) ::unlink(a.control.c_str());
   return 0;
 }
 
@@ -303,6 +340,12 @@ std::function<int()> setupDevices(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "with --bench: the instruments' noise seed");
   cmd->add_option("--time-scale", a->time_scale, "with --bench: run K times faster (K >= 1)")
       ->check(CLI::Range(1.0, 1000.0));
+  cmd->add_option("--camera-noise-period", a->camera_noise_period,
+                  "with --bench: the frames at a pose cycle through P noise realisations (P = the frames a pose "
+                  "averages: any P consecutive frames are then the same images)")
+      ->check(CLI::Range(0, 1000));
+  cmd->add_option("--camera-fps", a->camera_fps, "with --bench: the camera's frame rate (default 100)")
+      ->check(CLI::Range(1.0, 400.0));
   cmd->add_option("--control", a->control, "a FIFO to create and read fault commands from (docs/simulator.md)");
   cmd->add_flag("--motion", a->motion, "with --bench: the sensor moves by itself along a slow smooth trajectory");
   cmd->add_option("--motion-amplitude-deg", a->motion_config.amplitude_deg, "with --motion: the table's largest swing")

@@ -18,6 +18,7 @@ namespace tsattitude::sim {
 struct SimCamera::Impl {
   SimCameraConfig config;
   TruthFunction truth;
+  SimCamera::NoiseSeedFunction noise_seed_fn;
   ArvGvFakeCamera* gv_camera = nullptr;
   double packet_loss_ratio = 0.0;
 
@@ -108,7 +109,9 @@ struct SimCamera::Impl {
         mono16 != bank_mono16) {
       rebuildBank(width, height, scale, dn_per_e, mono16);
     }
-    const std::size_t b = bank_next;
+    const std::optional<std::uint64_t> noise_seed = noise_seed_fn ? noise_seed_fn(now) : std::nullopt;
+    // A keyed frame takes its background from the bank by its key too, so that the whole frame repeats.
+    const std::size_t b = noise_seed ? static_cast<std::size_t>(*noise_seed % bank.size()) : bank_next;
     bank_next = (bank_next + 1) % bank.size();
     std::memcpy(data, bank[b].data(), bank[b].size());
     int saturated = bank_saturated[b];
@@ -131,7 +134,7 @@ struct SimCamera::Impl {
         noise.background_dn = config.background_e * scale * dn_per_e;
         noise.read_noise_dn = config.read_noise_e * dn_per_e;
         noise.gain_dn_per_e = dn_per_e;
-        noise.seed = config.seed * 0x9e3779b97f4a7c15ULL + frames.load();
+        noise.seed = noise_seed ? *noise_seed : config.seed * 0x9e3779b97f4a7c15ULL + frames.load();
         spots.resize(1);
         spots[0] = sim::RenderedSpot{spot->u_px - u0, spot->v_px - v0, spot->sigma_px, spot->sigma_px,
                                      spot->signal_e * scale * dn_per_e};
@@ -164,6 +167,8 @@ struct SimCamera::Impl {
 };
 
 SimCamera::SimCamera(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+void SimCamera::setNoiseSeedFunction(NoiseSeedFunction f) { impl_->noise_seed_fn = std::move(f); }
 
 SimCamera::~SimCamera() { stop(); }
 
