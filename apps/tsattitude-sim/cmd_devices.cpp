@@ -12,10 +12,6 @@
 // Which frames a run averages depends on when its settle check ends; --camera-noise-period P (P = the frames a pose
 // averages) makes the frames at a pose cycle through P noise realisations, so any P consecutive frames are the same
 // P images and the pose's averaged centroid is the same number in every run (statistically P independent frames).
-// --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
-// --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
-// for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
-// "nenh_m": [N, E, H]}, the body's attitude and the prism's position in the station frame on CLOCK_MONOTONIC.
 // --control FIFO: a named pipe the simulator creates and reads fault commands from, one a line (docs/simulator.md):
 //   lock-lost | spot-hidden | spot-shown | interlock-open (held open) | interlock-trip (momentary) |
 //   interlock-release | inclinometer-silent | inclinometer-back |
@@ -23,6 +19,10 @@
 //   station-garbled | station-clean | inclinometer-garbled | inclinometer-clean | station-silent | station-talk |
 //   inclinometer-offset X_DEG Y_DEG | station-override D_M HZ_RAD V_RAD (nan: keep; --motion only) |
 //   station-normal | camera-stop | camera-start | camera-packet-loss RATIO
+// --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
+// --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
+// for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
+// "nenh_m": [N, E, H]}, the body's attitude and the prism's position in the station frame on CLOCK_MONOTONIC.
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/stat.h>
@@ -33,9 +33,9 @@
 #include <cerrno>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -70,11 +70,11 @@ struct DevicesArgs {
   std::uint64_t seed = 1;
   double time_scale = 1.0;
   std::string out;
+  bool motion = false;
+  sim::BenchMotion motion_config;
   std::string control;
   int camera_noise_period = 0;
   double camera_fps = 100.0;
-  bool motion = false;
-  sim::BenchMotion motion_config;
 };
 
 int scaledMs(int ms, double k) { return std::max(0, int(std::lround(ms / k))); }
@@ -216,13 +216,17 @@ int runDevices(const DevicesArgs& a) {
     std::cout << instruments.describeJson() << std::endl;
   }
   // The control FIFO (opened read-write so that a writer closing it never gives EOF).
-  int control = -1;
+  UniqueFd control;
   std::string control_buffer;
   if (!a.control.empty()) {
     ::unlink(a.control.c_str());
-    if (::mkfifo(a.control.c_str(), 0600) != 0 ||
-        (control = ::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC)) < 0) {
-      log::error("sim", a.control + ": " + std::strerror(errno));
+    if (::mkfifo(a.control.c_str(), 0600) != 0) {
+      log::error("sim", a.control + ": mkfifo: " + std::strerror(errno));
+      return 1;
+    }
+    control.reset(::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC));
+    if (!control.valid()) {
+      log::error("sim", a.control + ": open: " + std::strerror(errno));
       return 1;
     }
   }
@@ -290,12 +294,12 @@ int runDevices(const DevicesArgs& a) {
   };
   bool spot_hidden = false;
   while (!g_stop) {
-    if (control >= 0) {
+    if (control.valid()) {
       char buf[256];
       ssize_t got;
-      while ((got = ::read(control, buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
+      while ((got = ::read(control.get(), buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
       for (size_t nl; (nl = control_buffer.find('\n')) != std::string::npos;) {
-        const std::string line = control_buffer.substr(0, nl);
+        std::string line(trim(std::string_view(control_buffer).substr(0, nl)));
         control_buffer.erase(0, nl + 1);
         if (!line.empty()) command(line);
       }
@@ -324,10 +328,7 @@ int runDevices(const DevicesArgs& a) {
   if (camera) camera->stop();
   instruments.stop();
   if (motion_truth) std::fclose(motion_truth);
-  if (control >= 0) {
-    ::close(control);
-    ::unlink(a.control.c_str());
-  }
+  if (!a.control.empty()) ::unlink(a.control.c_str());
   return 0;
 }
 
