@@ -8,12 +8,13 @@ add_dependencies(daemon_process_test tsattituded tsattitude)
 tsattitude_add_test(daemon_systemd_test SOURCES systemd_test.cpp DEPS nlohmann_json::nlohmann_json tsattitude::base
   TIMEOUT 120 THREADED)
 add_dependencies(daemon_systemd_test tsattituded tsattitude)
-# 288 concurrent clients of every behaviour against tsattituded for a bounded time (docs/reliability.md). Alone
+# 288 concurrent clients of every behaviour against tsattituded on the virtual sensor for a bounded time
+# (docs/reliability.md); it holds the GigE loopback lock as the other virtual-sensor tests do. Alone
 # on the machine (it checks rates); not under ThreadSanitizer, whose slowdown makes rates meaningless (the event
 # loop it loads is one thread; the daemon's threads are covered by daemon_process_test there).
 tsattitude_add_test(daemon_load_test SOURCES load_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
-  TIMEOUT 120 LABELS load RUN_SERIAL)
-add_dependencies(daemon_load_test tsattituded)
+  TIMEOUT 180 LABELS load RESOURCE_LOCK gige_loopback RUN_SERIAL)
+add_dependencies(daemon_load_test tsattituded tsattitude-sim)
 # The wall clock stepped under the daemon by a preloaded shim (tests/fakes/wall_clock_shift.c, a mock of the
 # system clock; the machine's own clock is left alone).
 add_library(wall_clock_shift MODULE ${CMAKE_SOURCE_DIR}/tests/fakes/wall_clock_shift.c)

@@ -96,7 +96,8 @@ class SimProcess {
   }
 
   // The daemon's configuration for this virtual sensor: its true calibration and the simulators' noise.
-  std::string daemonConfig(const std::string& extra = "") const {
+  std::string daemonConfig(const std::string& extra = "", const std::string& server = "{port: 0, history: 2000}",
+                           const std::string& gpsd = "{enabled: true, port: 0}") const {
     return "calibration: " + get("calibration") +
            "\nsource: devices\n"
            "devices:\n"
@@ -104,8 +105,8 @@ class SimProcess {
            "  inclinometer: {port: " + get("inclinometer") + ", protocol: " + get("inclinometer_protocol") +
            ", baud: 9600}\n"
            "  camera: {source: \"" + get("camera") + "\"}\n" + kSimNoise +
-           "server: {port: 0, history: 2000}\n"
-           "gpsd: {enabled: true, port: 0}\n" + extra;
+           "server: " + server + "\n"
+           "gpsd: " + gpsd + "\n" + extra;
   }
 
   // The simulators' noise, as docs/simulator.md gives it: station 4.85e-6 rad (1.0″) per angle and 0.6 mm on the

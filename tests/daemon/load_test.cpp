@@ -1,4 +1,6 @@
-// The load test of the reliability issue: tsattituded as a real process on loopback, with 288 concurrent clients
+// The load test of the reliability issue: tsattituded as a real process on loopback, measuring the virtual sensor
+// (tsattitude-sim devices --bench --motion: GeoCOM station and inclinometer on ptys, the fake GigE camera), with
+// 288 concurrent clients
 // of every behaviour at once — subscribers taking every pose, pollers asking `pose`, gpsd watchers, clients that
 // connect and vanish (with and without reading, some sending garbage), slow readers that never read, idle and
 // half-written connections, half-closed ones — for a bounded time. It checks what a guidance client relies on:
@@ -29,7 +31,7 @@
 #include <string>
 #include <vector>
 
-#include "daemon/daemon_harness.h"
+#include "daemon/daemon_sim_harness.h"
 
 namespace tsattitude::testing {
 namespace {
@@ -38,7 +40,7 @@ constexpr int kCountSubscribers = 64, kCountPollers = 64, kCountChurners = 64, k
               kCountIdle = 16, kCountPartial = 16, kCountHalfClosed = 16, kCountGpsdWatchers = 16;
 constexpr int kProtocolClients = kCountSubscribers + kCountPollers + kCountChurners + kCountSlowReaders +
                                   kCountIdle + kCountPartial + kCountHalfClosed;
-constexpr double kFrameRateHz = 100, kGpsdRateHz = 10;
+constexpr double kGpsdRateHz = 10;
 constexpr double kWarmUpS = 3, kRunS = 15;
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
@@ -317,15 +319,33 @@ class Load {
 
 TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
   const std::string dir = tempDir();
-  DaemonProcess daemon(
-      dir, "calibration: " + std::string(TSATTITUDE_TEST_DATA_DIR) + "/bench-seed1/truth-calibration.yaml" +
-               "\nsource: synthetic\nsynthetic: {frame_rate_hz: " + std::to_string(kFrameRateHz) +
-               "}\nserver: {port: 0, max_clients: " + std::to_string(kProtocolClients + 8) +
-               ", client_buffer_kib: 64}\n"
-               "gpsd: {enabled: true, port: 0, max_clients: " +
-               std::to_string(kCountGpsdWatchers + 4) + ", rate_hz: " + std::to_string(kGpsdRateHz) + "}\n");
+  SimProcess sim(dir);
+  ASSERT_TRUE(sim.ready()) << sim.log();
+  DaemonProcess daemon(dir, sim.daemonConfig("",
+                                             "{port: 0, max_clients: " + std::to_string(kProtocolClients + 8) +
+                                                 ", client_buffer_kib: 64}",
+                                             "{enabled: true, port: 0, max_clients: " +
+                                                 std::to_string(kCountGpsdWatchers + 4) +
+                                                 ", rate_hz: " + std::to_string(kGpsdRateHz) + "}"));
   ASSERT_GT(daemon.port(), 0) << daemon.log();
   ASSERT_GT(daemon.gpsdPort(), 0) << daemon.log();
+  // The virtual sensor measuring: every device good and poses valid before the load begins.
+  double frame_rate_hz = 0;
+  {
+    LineClient c(daemon.port());
+    ASSERT_TRUE(waitFor(
+        [&] {
+          auto st = c.request("status");
+          if (!st) return false;
+          for (const char* d : {"camera", "inclinometer", "total_station"}) {
+            if ((*st)["devices"][d]["state"] != "good") return false;
+          }
+          frame_rate_hz = (*st)["frame_rate_hz"].get<double>();
+          return (*st)["last_pose"].is_object() && (*st)["last_pose"]["valid"] == true && frame_rate_hz > 20;
+        },
+        60))
+        << daemon.log();
+  }
   const int fds_before = openFds(daemon.pid());
 
   Load load(daemon.port(), daemon.gpsdPort());
@@ -340,14 +360,23 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
 
   const double t0 = nowS();
   load.run(t0 + kWarmUpS, false);
+  // What the daemon produced over the window, from its own counters (a separate client, between two runs).
+  auto counters = [&] {
+    LineClient c(daemon.port());
+    auto st = c.request("status");
+    EXPECT_TRUE(st.has_value());
+    return st ? std::make_pair((*st)["poses"].get<long>(), (*st)["drops"].get<long>()) : std::make_pair(0L, 0L);
+  };
   const long rss_start_kib = residentKib(daemon.pid());
+  const auto [poses_start, drops_start] = counters();
   const double window_start = nowS();
   load.run(window_start + kRunS, true);
   const double window_s = nowS() - window_start;
+  const auto [poses_end, drops_end] = counters();
   const long rss_end_kib = residentKib(daemon.pid());
 
-  // Well-behaved subscribers: every pose, none missing, at the source's rate (a pose a frame). 0.9 of the nominal
-  // count leaves room for the rate of a loaded 2-core machine's timer, not for lost poses: gaps must be zero.
+  // Well-behaved subscribers: every pose, none missing, at the camera's rate before the load (a pose a frame). 0.9
+  // of that leaves room for the frame rate of a loaded 2-core machine, not for lost poses: gaps must be zero.
   long min_sub = 1L << 40;
   for (const auto& c : load.clients()) {
     if (c->kind != Kind::kSubscriber) continue;
@@ -355,7 +384,14 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
     EXPECT_EQ(c->seq_gaps, 0) << "subscriber " << c->index << " missed poses";
     min_sub = std::min(min_sub, c->window_lines);
   }
-  EXPECT_GE(min_sub, static_cast<long>(0.9 * kFrameRateHz * window_s)) << "slowest subscriber over " << window_s << " s";
+  // Each got every pose the daemon made in the window (up to the few in flight at its two ends), and the daemon's
+  // frame queue dropped none: the load never held its loop up. The rate itself is the camera's (≈ 0.5 of it at
+  // least, or the virtual sensor stalled: a machine too busy for the test to mean anything).
+  const long produced = poses_end - poses_start;
+  EXPECT_GE(min_sub, produced - 10) << "slowest subscriber over " << window_s << " s of " << produced << " poses";
+  EXPECT_EQ(drops_end - drops_start, 0) << "frames dropped by the daemon's queue under the load";
+  EXPECT_GE(static_cast<double>(produced), 0.5 * frame_rate_hz * window_s)
+      << "the camera gave " << frame_rate_hz << " frames/s before the load";
 
   // Pollers: every query answered with a pose, promptly (1 s: far beyond the daemon's sub-millisecond replies, it
   // fails only if a stalled client held the loop).
@@ -371,10 +407,13 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
   EXPECT_GE(answers, static_cast<long>(0.5 * kCountPollers * 20 * window_s));
   EXPECT_LT(worst, 1.0);
 
-  // gpsd watchers: ATT at the configured rate.
+  // gpsd watchers: ATT at the configured rate, as the poses allow it: the first pose after each 1/rate_hz, so one
+  // report per (1/rate_hz + a frame period) at worst; 0.85 of that.
+  const double frame_period_s = produced > 0 ? window_s / static_cast<double>(produced) : 1.0;
+  const double att_expected = window_s / (1.0 / kGpsdRateHz + frame_period_s);
   for (const auto& c : load.clients()) {
     if (c->kind == Kind::kGpsd) {
-      EXPECT_GE(c->window_lines, static_cast<long>(0.8 * kGpsdRateHz * window_s)) << "gpsd watcher " << c->index;
+      EXPECT_GE(static_cast<double>(c->window_lines), 0.85 * att_expected) << "gpsd watcher " << c->index;
     }
   }
 
@@ -408,9 +447,10 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
   for (const auto& c : load.clients())
     if (c->kind == Kind::kGpsd) min_gpsd = std::min(min_gpsd, c->window_lines);
   std::printf(
-      "over %.1f s: slowest subscriber %.1f poses/s (no gaps); %ld pose queries, slowest answer %.1f ms; slowest gpsd "
+      "over %.1f s: %ld poses made (%.1f/s; %.1f frames/s before the load), slowest subscriber %.1f poses/s (no gaps); %ld pose queries, slowest answer %.1f ms; slowest gpsd "
       "watcher %.1f ATT/s; %ld connect-and-vanish cycles; daemon RSS %ld KiB after warm-up, %ld KiB at the end\n",
-      window_s, static_cast<double>(min_sub) / window_s, answers, worst * 1e3,
+      window_s, produced, static_cast<double>(produced) / window_s, frame_rate_hz,
+      static_cast<double>(min_sub) / window_s, answers, worst * 1e3,
       static_cast<double>(min_gpsd) / window_s, load.churnConnects(), rss_start_kib, rss_end_kib);
   if (!kSanitized) {
     EXPECT_LT(rss_end_kib - rss_start_kib, 8 * 1024);
