@@ -14,6 +14,9 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -29,6 +32,20 @@ inline std::string tempDir() {
   char tmpl[] = "/tmp/tsattituded-test-XXXXXX";
   const char* d = ::mkdtemp(tmpl);
   return d ? d : "/tmp";
+}
+
+// ISO 8601 UTC ("2026-12-14T22:52:31.114Z") → ns since the epoch (0 if it does not parse).
+inline std::int64_t parseIsoUtc(const std::string& s) {
+  std::tm tm{};
+  double sec = 0;
+  if (std::sscanf(s.c_str(), "%d-%d-%dT%d:%d:%lfZ", &tm.tm_year, &tm.tm_mon, &tm.tm_mday, &tm.tm_hour, &tm.tm_min,
+                  &sec) != 6) {
+    return 0;
+  }
+  tm.tm_year -= 1900;
+  tm.tm_mon -= 1;
+  tm.tm_sec = 0;
+  return static_cast<std::int64_t>(timegm(&tm)) * 1'000'000'000 + static_cast<std::int64_t>(std::llround(sec * 1e9));
 }
 
 inline void writeText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }

@@ -33,19 +33,6 @@ daemon::SyntheticSensor truthOf(const std::string& config_path) {
 }
 
 // ISO 8601 UTC ("2026-12-14T22:52:31.114Z") → ns since the epoch.
-std::int64_t parseIsoUtc(const std::string& s) {
-  std::tm tm{};
-  double sec = 0;
-  if (std::sscanf(s.c_str(), "%d-%d-%dT%d:%d:%lfZ", &tm.tm_year, &tm.tm_mon, &tm.tm_mday, &tm.tm_hour, &tm.tm_min,
-                  &sec) != 6) {
-    return 0;
-  }
-  tm.tm_year -= 1900;
-  tm.tm_mon -= 1;
-  tm.tm_sec = 0;
-  return static_cast<std::int64_t>(timegm(&tm)) * 1'000'000'000 + static_cast<std::int64_t>(std::llround(sec * 1e9));
-}
-
 class DaemonProcessTest : public ::testing::Test {
  protected:
   void start(const std::string& extra = "", const std::string& calibration = kCalibration) {

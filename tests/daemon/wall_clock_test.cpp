@@ -18,18 +18,6 @@
 namespace tsattitude::testing {
 namespace {
 
-std::int64_t parseIsoUtc(const std::string& s) {
-  std::tm tm{};
-  double sec = 0;
-  if (std::sscanf(s.c_str(), "%d-%d-%dT%d:%d:%lfZ", &tm.tm_year, &tm.tm_mon, &tm.tm_mday, &tm.tm_hour, &tm.tm_min,
-                  &sec) != 6) {
-    return 0;
-  }
-  tm.tm_year -= 1900;
-  tm.tm_mon -= 1;
-  return static_cast<std::int64_t>(timegm(&tm)) * 1'000'000'000 + static_cast<std::int64_t>(std::llround(sec * 1e9));
-}
-
 struct Seen {
   std::uint64_t seq;
   std::int64_t mono_ns, utc_ns;
