@@ -12,16 +12,12 @@ add_dependencies(calib_report_test tsattitude-calibrate)
 tsattitude_add_test(calib_journal_test SOURCES journal_test.cpp journal_full_test.cpp plan_duration_test.cpp
   DEPS tsattitude::calib tsattitude::formats tsattitude::sim_devices)
 # The bench runs against the virtual bench: each holds the GigE loopback lock (the fake camera's UDP 3956 on
-# 127.0.0.1, as tests/camera/CMakeLists.txt explains); tsattitude_add_test cannot pass it, hence the local form. One
-# binary per bench scenario, so that each stays well under a minute.
+# 127.0.0.1, as tests/camera/CMakeLists.txt explains). One binary per bench scenario, so that each stays well under a
+# minute.
 foreach(t bench_run bench_resume bench_roll bench_faults)
-  add_executable(calib_${t}_test ${t}_test.cpp)
-  target_include_directories(calib_${t}_test PRIVATE ${CMAKE_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(calib_${t}_test PRIVATE tsattitude::calib tsattitude::formats nlohmann_json::nlohmann_json
-                        yaml-cpp GTest::gtest GTest::gtest_main tsattitude_warnings)
-  target_compile_definitions(calib_${t}_test PRIVATE TSATTITUDE_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
-    TSATTITUDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" TSATTITUDE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  tsattitude_add_test(calib_${t}_test SOURCES ${t}_test.cpp
+    DEPS tsattitude::calib tsattitude::formats nlohmann_json::nlohmann_json yaml-cpp
+    TIMEOUT 300 LABELS calib RESOURCE_LOCK gige_loopback)
+  target_include_directories(calib_${t}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(calib_${t}_test tsattitude-calibrate tsattitude-sim)
-  gtest_discover_tests(calib_${t}_test DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 300 LABELS calib RESOURCE_LOCK gige_loopback)
 endforeach()
