@@ -68,6 +68,17 @@ bool waitFor(F done, double timeout_s = 20) {
   return done();
 }
 
+// Whether child `pid` has exited; `status` (< 0 while it runs) becomes its exit code, or 128 + the signal.
+inline bool reapedChild(pid_t pid, int& status) {
+  if (status >= 0) return true;
+  int st;
+  if (::waitpid(pid, &st, WNOHANG) == pid) {
+    status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    return true;
+  }
+  return false;
+}
+
 class LineClient {
  public:
   explicit LineClient(int port, int receive_buffer = 0) {
@@ -193,15 +204,7 @@ class DaemonProcess {
   int gpsdPort() const { return gpsd_port_; }
   pid_t pid() const { return pid_; }
   std::string log() const { return readText(dir_ + "/stderr.log"); }
-  bool exited() {
-    if (status_ >= 0) return true;
-    int st;
-    if (::waitpid(pid_, &st, WNOHANG) == pid_) {
-      status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      return true;
-    }
-    return false;
-  }
+  bool exited() { return reapedChild(pid_, status_); }
   // Sends SIGTERM and returns the exit code (-1 if it did not exit in time).
   int terminate(double timeout_s = 20) {
     ::kill(pid_, SIGTERM);

@@ -76,15 +76,7 @@ class SimProcess {
   }
   pid_t pid() const { return pid_; }
   std::string log() const { return readText(dir_ + "/sim-stderr.log"); }
-  bool exited() {
-    if (status_ >= 0) return true;
-    int st;
-    if (::waitpid(pid_, &st, WNOHANG) == pid_) {
-      status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      return true;
-    }
-    return false;
-  }
+  bool exited() { return reapedChild(pid_, status_); }
   void stop() {
     if (pid_ <= 0 || exited()) return;
     ::kill(pid_, SIGTERM);

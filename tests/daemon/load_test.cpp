@@ -49,11 +49,13 @@ constexpr bool kSanitized = true;  // the sanitizers' own allocators keep freed 
 constexpr bool kSanitized = false;
 #endif
 
+double nowS() { return static_cast<double>(monotonicNowNs()) * 1e-9; }
+
 // Reads what is queued until the peer's end of stream (true) or the timeout (false).
 bool drainedToEnd(int fd, double timeout_s) {
-  const double end = static_cast<double>(monotonicNowNs()) * 1e-9 + timeout_s;
+  const double end = nowS() + timeout_s;
   char big[65536];
-  while (static_cast<double>(monotonicNowNs()) * 1e-9 < end) {
+  while (nowS() < end) {
     pollfd p{fd, POLLIN, 0};
     if (::poll(&p, 1, 100) <= 0) continue;
     const ssize_t n = ::recv(fd, big, sizeof big, 0);
@@ -61,8 +63,6 @@ bool drainedToEnd(int fd, double timeout_s) {
   }
   return false;
 }
-
-double nowS() { return static_cast<double>(monotonicNowNs()) * 1e-9; }
 
 long residentKib(pid_t pid) {
   std::FILE* f = std::fopen(("/proc/" + std::to_string(pid) + "/status").c_str(), "r");
@@ -86,6 +86,10 @@ int openFds(pid_t pid) {
 }
 
 enum class Kind { kSubscriber, kPoller, kChurner, kSlowReader, kIdle, kPartial, kHalfClosed, kGpsd };
+
+// Slow readers, idle and half-written clients never read: they are not registered for input, so they never drain
+// their socket.
+bool readsInput(Kind k) { return k != Kind::kSlowReader && k != Kind::kIdle && k != Kind::kPartial; }
 
 struct Client {
   Kind kind;
@@ -160,8 +164,7 @@ class Load {
     c.connected = false;
     c.in.clear();
     epoll_event e{};
-    // Slow readers and idle ones are never read: not registered for input, so they never drain their socket.
-    const bool reads = c.kind != Kind::kSlowReader && c.kind != Kind::kIdle && c.kind != Kind::kPartial;
+    const bool reads = readsInput(c.kind);
     e.events = EPOLLOUT | (reads ? EPOLLIN | EPOLLRDHUP : 0u);
     e.data.ptr = &c;
     ::epoll_ctl(ep_, EPOLL_CTL_ADD, c.fd, &e);
@@ -181,7 +184,7 @@ class Load {
   void onConnected(Client& c) {
     c.connected = true;
     epoll_event e{};
-    const bool reads = c.kind != Kind::kSlowReader && c.kind != Kind::kIdle && c.kind != Kind::kPartial;
+    const bool reads = readsInput(c.kind);
     e.events = reads ? EPOLLIN | EPOLLRDHUP : 0u;
     e.data.ptr = &c;
     ::epoll_ctl(ep_, EPOLL_CTL_MOD, c.fd, &e);
