@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "command.h"
+#include "utc_label.h"
 #include "sensor_option.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/calib/calibrate.h"
@@ -151,15 +152,6 @@ double median(std::vector<double> x) {
   std::sort(x.begin(), x.end());
   const size_t n = x.size();
   return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
-}
-
-std::string nowUtc() {
-  std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
 }
 
 struct Pose {
@@ -401,7 +393,7 @@ int runBench(const RunArgs& a) {
   std::fprintf(stderr, "plan %s: %zu poses, predicted %.1f min at the table's nominal 20 deg/s, 40 deg/s2\n",
                a.plan.c_str(), poses.size(), duration.total_s() / 60);
 
-  const calib::JournalHeader header{a.plan, configIdentity(c), {"seed: " + std::to_string(c.seed), "started: " + nowUtc()}};
+  const calib::JournalHeader header{a.plan, configIdentity(c), {"seed: " + std::to_string(c.seed), "started: " + nowUtcLabel()}};
   auto journal = a.resume ? calib::Journal::resume(c.journal, header) : calib::Journal::create(c.journal, header);
   if (!journal) return fail(journal.message());
   const auto taken = journal->posesTaken();
@@ -493,7 +485,7 @@ int runBench(const RunArgs& a) {
   if (!data) return fail(data.message());
   auto solution = calib::calibrate(*data, *sensor, calib::SolveOptions{});
   if (!solution) return fail(solution.message());
-  solution->calibration.created = nowUtc();
+  solution->calibration.created = nowUtcLabel();
   calib::ReportInput report;
   report.observations_source = c.journal;
   report.solution = &*solution;

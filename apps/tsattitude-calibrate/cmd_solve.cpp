@@ -8,6 +8,7 @@
 #include <string>
 
 #include "command.h"
+#include "utc_label.h"
 #include "sensor_option.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/calib/calibrate.h"
@@ -26,15 +27,6 @@ struct SolveArgs {
   bool no_robust = false;
 };
 
-std::string nowUtc() {
-  std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 int fail(const std::string& message) {
   std::cerr << "tsattitude-calibrate solve: " << message << "\n";
   return 1;
@@ -51,7 +43,7 @@ int runSolve(const SolveArgs& a) {
   options.robust = !a.no_robust;
   auto solution = calib::calibrate(*data, *sensor, options);
   if (!solution) return fail(solution.message());
-  solution->calibration.created = nowUtc();
+  solution->calibration.created = nowUtcLabel();
 
   calib::ReportInput report;
   report.observations_source = a.observations;
