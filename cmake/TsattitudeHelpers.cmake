@@ -63,5 +63,12 @@ function(tsattitude_add_program name)
   add_executable(${name} ${ARG_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} tsattitude_warnings)
+  # Each subcommand's file includes CLI11 (header-only) and most include nlohmann/json: compiled in batches, a
+  # program parses and instantiates them a few times instead of once a file (the sanitizer builds spent a third
+  # of their time there). Registrations are named by __COUNTER__, so files may share a translation unit.
+  list(LENGTH ARG_SOURCES n_sources)
+  if(n_sources GREATER 2)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+  endif()
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()

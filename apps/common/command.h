@@ -28,4 +28,4 @@ int runCommands(const std::string& description, int argc, char** argv);
 #define TSATTITUDE_CONCAT_INNER(a, b) a##b
 #define TSATTITUDE_CONCAT(a, b) TSATTITUDE_CONCAT_INNER(a, b)
 #define TSATTITUDE_REGISTER_COMMAND(setup) \
-  static const ::tsattitude::cli::CommandRegistrar TSATTITUDE_CONCAT(kRegistrar, __LINE__) { setup }
+  static const ::tsattitude::cli::CommandRegistrar TSATTITUDE_CONCAT(kRegistrar, __COUNTER__) { setup }

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "command.h"
+#include "tsattitude/model/rotation.h"
 #include "tsattitude/calib/plan_duration.h"
 #include "sensor_option.h"
 #include "tsattitude/calib/plan.h"
@@ -14,7 +15,6 @@
 namespace tsattitude::cli {
 namespace {
 
-constexpr double kDegPerRad = 57.29577951308232;
 
 struct PlanArgs {
   std::string plan = "paper", sensor;
@@ -84,7 +84,7 @@ int runPlan(const PlanArgs& a) {
   for (const auto& q : p->poses) {
     std::printf("%s,%g,%g,%g\n", formats::toString(q.step), q.alpha_deg, q.beta_deg, q.gamma_deg);
   }
-  (void)kDegPerRad;
+  (void)model::kDegPerRad;
   return 0;
 }
 

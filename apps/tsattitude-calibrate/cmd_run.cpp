@@ -350,7 +350,7 @@ class Bench {
 // with a message instead of failing every pose that is left (that last pose is not journalled: --resume takes it).
 constexpr int kSilentPosesToStop = 3;
 
-int fail(const std::string& message) {
+int failRun(const std::string& message) {
   std::cerr << "tsattitude-calibrate run: " << message << "\n";
   return 1;
 }
@@ -373,10 +373,10 @@ Result<std::unique_ptr<serial::ByteTransport>> openLink(const std::string& port,
 
 int runBench(const RunArgs& a) {
   auto cfg = loadBenchConfig(a.config);
-  if (!cfg) return fail(cfg.message());
+  if (!cfg) return failRun(cfg.message());
   const auto& c = *cfg;
   auto sensor = loadSensor(c.sensor);
-  if (!sensor) return fail(sensor.message());
+  if (!sensor) return failRun(sensor.message());
 
   // The poses: the plan, then the verification poses (random, seeded, index 1000 + k).
   std::vector<Pose> poses;
@@ -395,27 +395,27 @@ int runBench(const RunArgs& a) {
 
   const calib::JournalHeader header{a.plan, configIdentity(c), {"seed: " + std::to_string(c.seed), "started: " + nowUtcLabel()}};
   auto journal = a.resume ? calib::Journal::resume(c.journal, header) : calib::Journal::create(c.journal, header);
-  if (!journal) return fail(journal.message());
+  if (!journal) return failRun(journal.message());
   const auto taken = journal->posesTaken();
 
   // Instruments, named as the daemon's configuration names them.
   auto ts_link = openLink(c.station_port, c.station_baud);
-  if (!ts_link) return fail("total station: " + ts_link.message());
+  if (!ts_link) return failRun("total station: " + ts_link.message());
   devices::GeoComTotalStation ts(std::move(*ts_link), devices::GeoComOptions{});
   auto inc_link = openLink(c.inclinometer_port, c.inclinometer_baud);
-  if (!inc_link) return fail("inclinometer: " + inc_link.message());
+  if (!inc_link) return failRun("inclinometer: " + inc_link.message());
   devices::InclinometerOptions io;
   auto proto = devices::parseInclinometerProtocol(c.inclinometer_protocol);
-  if (!proto) return fail(proto.message());
+  if (!proto) return failRun(proto.message());
   io.protocol = *proto;
   devices::SerialInclinometer inc(std::move(*inc_link), io);
   auto table_link = openLink(c.table, 0);
-  if (!table_link) return fail("table: " + table_link.message());
+  if (!table_link) return failRun("table: " + table_link.message());
   auto framing = devices::makeAclFraming(c.table_framing);
-  if (!framing) return fail(c.path + ": table.framing: line or prefixed");
+  if (!framing) return failRun(c.path + ": table.framing: line or prefixed");
   devices::AclTable table(std::move(*table_link), std::move(framing));
   auto spec = camera::parseSourceSpec(c.camera);
-  if (!spec) return fail(spec.message());
+  if (!spec) return failRun(spec.message());
   // A run killed a moment ago still holds the GigE Vision control privilege until its heartbeat times out (3 s by
   // default), so the camera is retried for up to 15 s before the run gives up.
   Result<std::unique_ptr<camera::FrameSource>> cam = makeError("camera: not opened");
@@ -423,11 +423,11 @@ int runBench(const RunArgs& a) {
     cam = camera::openFrameSource(*spec);
     Status started = cam ? (*cam)->start() : Status(cam.error());
     if (started) break;
-    if (std::chrono::steady_clock::now() > until) return fail("camera: " + started.message());
+    if (std::chrono::steady_clock::now() > until) return failRun("camera: " + started.message());
     cam = makeError("camera: not started");
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
-  if (auto s = table.enable(); !s) return fail("table: " + s.message());
+  if (auto s = table.enable(); !s) return failRun("table: " + s.message());
   if (auto s = ts.startTracking(); !s) std::fprintf(stderr, "total station: %s (re-acquired at the first pose)\n", s.message().c_str());
 
   Bench bench(c, ts, inc, table, **cam);
@@ -443,20 +443,20 @@ int runBench(const RunArgs& a) {
     auto row = bench.take(p);
     if (!row) {
       (void)(*cam)->stop();
-      return fail("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": " + row.message() +
+      return failRun("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": " + row.message() +
                   " — the journal " + c.journal + " keeps every pose taken; fix the bench and run again with --resume");
     }
     silent_poses = bench.inclinometerSilent() ? silent_poses + 1 : 0;
     if (silent_poses >= kSilentPosesToStop) {
       (void)(*cam)->stop();
-      return fail("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": the inclinometer (" +
+      return failRun("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": the inclinometer (" +
                   c.inclinometer_port + ") is silent at " + std::to_string(silent_poses) + " poses in a row (" +
                   row->reason + ") — the journal " + c.journal +
                   " keeps every pose taken; check its cable and power and run again with --resume");
     }
     if (auto s = journal->append(*row); !s) {
       (void)(*cam)->stop();
-      return fail("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": " + s.message() +
+      return failRun("pose " + std::to_string(k) + " of " + std::to_string(poses.size()) + ": " + s.message() +
                   " — the run stops; the journal keeps every pose taken before; free space and run again with --resume");
     }
     ++done;
@@ -482,9 +482,9 @@ int runBench(const RunArgs& a) {
   auto obs = calib::usableObservations(rows, false, c.journal);
   auto ver = calib::usableObservations(rows, true, c.journal);
   auto data = calib::prepareBenchData(obs, *sensor);
-  if (!data) return fail(data.message());
+  if (!data) return failRun(data.message());
   auto solution = calib::calibrate(*data, *sensor, calib::SolveOptions{});
-  if (!solution) return fail(solution.message());
+  if (!solution) return failRun(solution.message());
   solution->calibration.created = nowUtcLabel();
   calib::ReportInput report;
   report.observations_source = c.journal;
@@ -512,8 +512,8 @@ int runBench(const RunArgs& a) {
     section += "</pre>";
     if (at != std::string::npos) html.insert(at, section);
   }
-  if (auto s = formats::writeCalibration(c.calibration, solution->calibration); !s) return fail(s.message());
-  if (auto s = writeFileAtomically(c.report, html); !s) return fail(s.message());
+  if (auto s = formats::writeCalibration(c.calibration, solution->calibration); !s) return failRun(s.message());
+  if (auto s = writeFileAtomically(c.report, html); !s) return failRun(s.message());
   const auto& cal = solution->calibration;
   std::printf("{\"calibration\":\"%s\",\"report\":\"%s\",\"journal\":\"%s\",\"faults\":%d,\"beam_yaw_rad\":%.9g,"
               "\"verification_mean_abs_deg\":[%.6g,%.6g,%.6g]}\n",

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "command.h"
+#include "tsattitude/model/rotation.h"
 #include "utc_label.h"
 #include "sensor_option.h"
 #include "tsattitude/base/file.h"
@@ -20,29 +21,28 @@
 namespace tsattitude::cli {
 namespace {
 
-constexpr double kDegPerRad = 57.29577951308232;
 
 struct SolveArgs {
   std::string observations, output, report, verification, sensor;
   bool no_robust = false;
 };
 
-int fail(const std::string& message) {
+int failSolve(const std::string& message) {
   std::cerr << "tsattitude-calibrate solve: " << message << "\n";
   return 1;
 }
 
 int runSolve(const SolveArgs& a) {
   auto sensor = loadSensor(a.sensor);
-  if (!sensor) return fail(sensor.message());
+  if (!sensor) return failSolve(sensor.message());
   auto obs = formats::readObservations(a.observations);
-  if (!obs) return fail(obs.message());
+  if (!obs) return failSolve(obs.message());
   auto data = calib::prepareBenchData(*obs, *sensor);
-  if (!data) return fail(data.message());
+  if (!data) return failSolve(data.message());
   calib::SolveOptions options;
   options.robust = !a.no_robust;
   auto solution = calib::calibrate(*data, *sensor, options);
-  if (!solution) return fail(solution.message());
+  if (!solution) return failSolve(solution.message());
   solution->calibration.created = nowUtcLabel();
 
   calib::ReportInput report;
@@ -52,9 +52,9 @@ int runSolve(const SolveArgs& a) {
   report.robust = options.robust;
   if (!a.verification.empty()) {
     auto vobs = formats::readObservations(a.verification);
-    if (!vobs) return fail(vobs.message());
+    if (!vobs) return failSolve(vobs.message());
     auto v = calib::verifyCalibration(solution->calibration, *vobs);
-    if (!v) return fail(v.message());
+    if (!v) return failSolve(v.message());
     report.verification = *v;
     // The paper's figure 8: Table 1's ideal values (intrinsics, camera_from_inclinometer); the body frame stays the
     // calibrated camera_from_table, without which the deviations would only show the mounting.
@@ -70,9 +70,9 @@ int runSolve(const SolveArgs& a) {
   std::string html;
   if (!a.report.empty()) html = calib::renderReport(report);
 
-  if (auto s = formats::writeCalibration(a.output, solution->calibration); !s) return fail(s.message());
+  if (auto s = formats::writeCalibration(a.output, solution->calibration); !s) return failSolve(s.message());
   if (!a.report.empty()) {
-    if (auto s = writeFileAtomically(a.report, html); !s) return fail(s.message());
+    if (auto s = writeFileAtomically(a.report, html); !s) return failSolve(s.message());
   }
 
   const auto& c = solution->calibration;
@@ -83,7 +83,7 @@ int runSolve(const SolveArgs& a) {
   std::printf("  ax %.3f ± %.3f  ay %.3f ± %.3f  u0 %.3f ± %.3f  v0 %.3f ± %.3f\n", c.camera.ax, s.ax, c.camera.ay,
               s.ay, c.camera.u0, s.u0, c.camera.v0, s.v0);
   std::printf("  k1 %.5f ± %.5f  k2 %.5f ± %.5f  phi %.5f ± %.5f deg\n", c.camera.k1, s.k1, c.camera.k2, s.k2,
-              c.beam_yaw_rad * kDegPerRad, s.beam_yaw_rad * kDegPerRad);
+              c.beam_yaw_rad * model::kDegPerRad, s.beam_yaw_rad * model::kDegPerRad);
   std::printf("eq 20: %d inclinometer poses, rms %.5f deg per axis\n", c.inclinometer->count, c.inclinometer->rms_deg);
   for (const auto& r : c.imaging->rejected) std::printf("  rejected row %d: %s\n", r.row, r.reason.c_str());
   if (c.predicted_attitude_sigma_deg) {

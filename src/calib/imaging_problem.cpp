@@ -1,5 +1,6 @@
 #include "imaging_problem.h"
 
+#include <ceres/ceres.h>
 #include <ceres/covariance.h>
 #include <ceres/manifold.h>
 
@@ -19,21 +20,23 @@ void ImagingParameters::setCameraFromTable(const Eigen::Matrix3d& r) {
 
 ImagingProblem::ImagingProblem(const std::vector<ImagingObservation>& observations, const std::vector<bool>& use,
                                const ImagingProblemConfig& config, ImagingParameters* params)
-    : params_(params) {
+    : problem_(std::make_unique<ceres::Problem>()), params_(params) {
   for (size_t i = 0; i < observations.size(); ++i) {
     if (!use[i]) continue;
     const auto& o = observations[i];
     ceres::LossFunction* loss = nullptr;
     if (config.loss == ImagingProblemConfig::Loss::kCauchy) loss = new ceres::CauchyLoss(config.loss_scale_px);
     if (config.loss == ImagingProblemConfig::Loss::kHuber) loss = new ceres::HuberLoss(config.loss_scale_px);
-    problem_.AddResidualBlock(
+    problem_->AddResidualBlock(
         SpotResidual::Create(model::tableFromBase(o.alpha_rad, o.beta_rad, o.gamma_rad), o.dphi_rad, o.dpsi_rad,
                              config.beam_pitch_rad, o.uv_px),
         loss, params_->intrinsics, &params_->beam_yaw_rad, params_->camera_from_table_q);
     ++blocks_;
   }
-  if (blocks_ > 0) problem_.SetManifold(params_->camera_from_table_q, new ceres::EigenQuaternionManifold);
+  if (blocks_ > 0) problem_->SetManifold(params_->camera_from_table_q, new ceres::EigenQuaternionManifold);
 }
+
+ImagingProblem::~ImagingProblem() = default;
 
 SolverReport ImagingProblem::solve(int max_iterations) {
   ceres::Solver::Options options;
@@ -47,7 +50,7 @@ SolverReport ImagingProblem::solve(int max_iterations) {
   options.logging_type = ceres::SILENT;
   options.num_threads = 1;
   ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem_, &summary);
+  ceres::Solve(options, problem_.get(), &summary);
   SolverReport report;
   report.iterations = static_cast<int>(summary.iterations.size());
   report.initial_cost = summary.initial_cost;
@@ -63,7 +66,7 @@ Eigen::MatrixXd ImagingProblem::jacobian() {
   options.apply_loss_function = false;
   ceres::CRSMatrix crs;
   double cost = 0;
-  problem_.Evaluate(options, &cost, nullptr, nullptr, &crs);
+  problem_->Evaluate(options, &cost, nullptr, nullptr, &crs);
   Eigen::MatrixXd j = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
   for (int r = 0; r < crs.num_rows; ++r) {
     for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) j(r, crs.cols[k]) = crs.values[k];
@@ -87,7 +90,7 @@ bool ImagingProblem::covariance(ImagingCovariance* out) {
   for (auto* a : blocks) {
     for (auto* b : blocks) pairs.emplace_back(a, b);
   }
-  if (!covariance.Compute(pairs, &problem_)) return false;
+  if (!covariance.Compute(pairs, problem_.get())) return false;
   Eigen::Matrix<double, kImagingParamCount, kImagingParamCount, Eigen::RowMajor> c;
   if (!covariance.GetCovarianceMatrixInTangentSpace(blocks, c.data())) return false;
   // r = 2δ for the rotation block.

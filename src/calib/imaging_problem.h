@@ -1,7 +1,6 @@
 // Eq 14 as a Ceres problem: building apart from solving (private to src/calib).
 #pragma once
 
-#include <ceres/ceres.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -9,6 +8,10 @@
 #include <vector>
 
 #include "tsattitude/calib/calibrate.h"
+
+namespace ceres {
+class Problem;
+}  // namespace ceres
 
 namespace tsattitude::calib {
 
@@ -30,11 +33,16 @@ struct ImagingProblemConfig {
   double loss_scale_px = 1;
 };
 
+// Ceres stays inside imaging_problem.cpp (the problem is held by pointer), so that what includes this header does
+// not parse ceres.h: the two translation units that use it compiled 4-5 times slower under the sanitizers with it.
 class ImagingProblem {
  public:
   // Adds one residual block per observation with use[i] true. `params` must outlive the problem.
   ImagingProblem(const std::vector<ImagingObservation>& observations, const std::vector<bool>& use,
                  const ImagingProblemConfig& config, ImagingParameters* params);
+  ~ImagingProblem();
+  ImagingProblem(const ImagingProblem&) = delete;
+  ImagingProblem& operator=(const ImagingProblem&) = delete;
 
   SolverReport solve(int max_iterations);
 
@@ -48,7 +56,7 @@ class ImagingProblem {
   int residualCount() const { return 2 * blocks_; }
 
  private:
-  ceres::Problem problem_;
+  std::unique_ptr<ceres::Problem> problem_;
   ImagingParameters* params_;
   int blocks_ = 0;
 };

@@ -11,6 +11,9 @@
 
 namespace tsattitude::model {
 
+// Degrees per radian, for what is shown to people and read from them (the maths is in radians).
+inline constexpr double kDegPerRad = 57.29577951308232;
+
 template <typename T>
 Eigen::Matrix<T, 3, 3> rotX(const T& a) {
   using std::cos;
