@@ -17,8 +17,10 @@ endfunction()
 #   test of code that runs threads (the daemon's, the simulators', the serial port's): the tsan preset builds and
 #   runs only those (target tsan_all); the others are neither built nor registered with ctest there. RESOURCE_LOCK names
 #   a resource the tests must not share with another test running at the same time (gige_loopback: the fake GigE
-#   camera binds only 127.0.0.1:3956). RUN_SERIAL: nothing else runs beside it (a test that checks rates under
-#   load it makes itself).
+#   camera binds only 127.0.0.1:3956); where the machine allows (TSATTITUDE_NETNS, tests/CMakeLists.txt) such a
+#   test runs instead in a network namespace of its own through tsattitude_netns_run, for discovery and run alike,
+#   and needs no lock. RUN_SERIAL: nothing else runs beside it (a test that checks rates under load it makes
+#   itself).
 function(tsattitude_add_test name)
   cmake_parse_arguments(ARG "THREADED;RUN_SERIAL" "TIMEOUT;RESOURCE_LOCK" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -48,7 +50,11 @@ function(tsattitude_add_test name)
     endif()
     list(APPEND properties LABELS ${ARG_LABELS})
   endif()
-  if(ARG_RESOURCE_LOCK)
+  if(ARG_RESOURCE_LOCK STREQUAL "gige_loopback" AND TSATTITUDE_NETNS)
+    set_target_properties(${name} PROPERTIES
+      CROSSCOMPILING_EMULATOR ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/tsattitude_netns_run)
+    add_dependencies(${name} tsattitude_netns_run)
+  elseif(ARG_RESOURCE_LOCK)
     list(APPEND properties RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
   endif()
   if(ARG_RUN_SERIAL)

@@ -1,6 +1,7 @@
 # Camera tests. Everything that talks GigE Vision over loopback shares UDP port 3956 on 127.0.0.1 (Aravis's fake
 # camera binds only to an interface's own address, and lo has just 127.0.0.1), so those tests hold the ctest
-# RESOURCE_LOCK gige_loopback and never run concurrently. None is THREADED: Aravis's threads synchronise inside
+# RESOURCE_LOCK gige_loopback: each in a network namespace of its own where the machine allows it, else one at a
+# time (cmake/TsattitudeHelpers.cmake). None is THREADED: Aravis's threads synchronise inside
 # glib, which ThreadSanitizer cannot see (uninstrumented), so it reports races that are not there.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 tsattitude_add_test(camera_test
