@@ -12,7 +12,8 @@ function(tsattitude_add_library module)
   set_target_properties(tsattitude_${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
-# tsattitude_add_test(<name> SOURCES … [DEPS …] [LABELS …] [TIMEOUT s] [RESOURCE_LOCK r] [RUN_SERIAL] [THREADED])
+# tsattitude_add_test(<name> SOURCES … [DEPS …] [LABELS …] [TIMEOUT s] [RESOURCE_LOCK r] [RUN_SERIAL] [THREADED]
+#                     [CPU_BOUND])
 #   A GoogleTest executable whose tests ctest discovers when it runs them (not at build time). THREADED marks a
 #   test of code that runs threads (the daemon's, the simulators', the serial port's): the tsan preset builds and
 #   runs only those (target tsan_all); the others are neither built nor registered with ctest there. RESOURCE_LOCK names
@@ -20,9 +21,11 @@ endfunction()
 #   camera binds only 127.0.0.1:3956); where the machine allows (TSATTITUDE_NETNS, tests/CMakeLists.txt) such a
 #   test runs instead in a network namespace of its own through tsattitude_netns_run, for discovery and run alike,
 #   and needs no lock. RUN_SERIAL: nothing else runs beside it (a test that checks rates under load it makes
-#   itself).
+#   itself). CPU_BOUND: the test keeps a core busy all the time it runs (the bench runs: a frame rendered and found
+#   at every pose), so two of them side by side only slow each other (under asan 45 s became 74 s): they hold the
+#   lock cpu_bound, and still run beside the tests that mostly wait.
 function(tsattitude_add_test name)
-  cmake_parse_arguments(ARG "THREADED;RUN_SERIAL" "TIMEOUT;RESOURCE_LOCK" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "THREADED;RUN_SERIAL;CPU_BOUND" "TIMEOUT;RESOURCE_LOCK" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main tsattitude_warnings)
@@ -54,7 +57,14 @@ function(tsattitude_add_test name)
     set_target_properties(${name} PROPERTIES
       CROSSCOMPILING_EMULATOR ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/tsattitude_netns_run)
     add_dependencies(${name} tsattitude_netns_run)
-  elseif(ARG_RESOURCE_LOCK)
+    set(ARG_RESOURCE_LOCK "")
+  endif()
+  # One lock at most (see the label above). Without network namespaces gige_loopback already keeps the CPU-bound
+  # GigE tests apart.
+  if(ARG_CPU_BOUND AND NOT ARG_RESOURCE_LOCK)
+    set(ARG_RESOURCE_LOCK cpu_bound)
+  endif()
+  if(ARG_RESOURCE_LOCK)
     list(APPEND properties RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
   endif()
   if(ARG_RUN_SERIAL)

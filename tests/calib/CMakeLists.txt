@@ -11,13 +11,13 @@ tsattitude_add_test(calib_report_test SOURCES report_test.cpp DEPS tsattitude::b
 add_dependencies(calib_report_test tsattitude-calibrate)
 tsattitude_add_test(calib_journal_test SOURCES journal_test.cpp journal_full_test.cpp plan_duration_test.cpp
   DEPS tsattitude::calib tsattitude::formats tsattitude::sim_devices)
-# The bench runs against the virtual bench: each holds the GigE loopback lock (the fake camera's UDP 3956 on
-# 127.0.0.1, as tests/camera/CMakeLists.txt explains). One binary per bench scenario, so that each stays well under a
-# minute.
+# The bench runs against the virtual bench: each serves the fake camera on UDP 3956 of 127.0.0.1 (RESOURCE_LOCK
+# gige_loopback, as tests/camera/CMakeLists.txt explains) and keeps a core busy (CPU_BOUND: one at a time). One
+# binary per bench scenario, so that each stays well under a minute.
 foreach(t bench_run bench_resume bench_roll bench_faults)
   tsattitude_add_test(calib_${t}_test SOURCES ${t}_test.cpp
     DEPS tsattitude::calib tsattitude::formats nlohmann_json::nlohmann_json yaml-cpp
-    TIMEOUT 300 LABELS calib RESOURCE_LOCK gige_loopback)
+    TIMEOUT 300 LABELS calib RESOURCE_LOCK gige_loopback CPU_BOUND)
   target_include_directories(calib_${t}_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(calib_${t}_test tsattitude-calibrate tsattitude-sim)
 endforeach()
