@@ -27,6 +27,17 @@ endfunction()
 function(tsattitude_add_test name)
   cmake_parse_arguments(ARG "THREADED;RUN_SERIAL;CPU_BOUND" "TIMEOUT;RESOURCE_LOCK" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
+  # A test's files share one translation unit (gtest, Eigen and the JSON library parsed and instantiated once a
+  # test binary, not once a file); so their helpers in anonymous namespaces need names of their own.
+  list(LENGTH ARG_SOURCES n_sources)
+  if(n_sources GREATER 1)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+  endif()
+  # Under the sanitizers the tests' own code is built at -O0 (the code under test stays at the preset's -O1):
+  # instrumented all the same, in half the compile time, and what a test computes itself is small.
+  if(TSATTITUDE_SANITIZE OR TSATTITUDE_TSAN)
+    target_compile_options(${name} PRIVATE -O0)
+  endif()
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main tsattitude_warnings)
   target_compile_definitions(${name} PRIVATE

@@ -21,7 +21,7 @@
 namespace tsattitude::camera {
 namespace {
 
-constexpr MonoNs kSecond = 1'000'000'000;
+constexpr MonoNs kOneSecond = 1'000'000'000;
 constexpr int kHalf = 6;  // 13×13 window
 
 struct Centroid {
@@ -123,9 +123,9 @@ TEST(SimCameraCentroid, EveryReceivedFrameMatchesItsRenderedTruthTo002Px) {
   spot::SpotFinder finder(finder_config);
   int checked = 0;
   double worst = 0.0, worst_finder = 0.0;
-  const MonoNs deadline = monotonicNowNs() + 30 * kSecond;
+  const MonoNs deadline = monotonicNowNs() + 30 * kOneSecond;
   while (checked < 30 && monotonicNowNs() < deadline) {
-    auto lease = source.nextFrame(kSecond);
+    auto lease = source.nextFrame(kOneSecond);
     ASSERT_TRUE(lease.ok()) << lease.message();
     if (!lease->valid()) continue;
     const Frame& frame = **lease;

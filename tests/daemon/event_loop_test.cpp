@@ -16,32 +16,32 @@
 namespace tsattitude::daemon {
 namespace {
 
-constexpr MonoNs kMs = 1'000'000;
+constexpr MonoNs kLoopMs = 1'000'000;
 
 TEST(EventLoopTest, TimersFireInDeadlineOrderAndCanBeCancelled) {
   EventLoop loop;
   ASSERT_TRUE(loop.init().ok());
   std::vector<int> order;
   const MonoNs now = monotonicNowNs();
-  loop.addTimer(now + 30 * kMs, 0, [&] { order.push_back(3); });
-  const auto cancelled = loop.addTimer(now + 20 * kMs, 0, [&] { order.push_back(99); });
-  loop.addTimer(now + 10 * kMs, 0, [&] {
+  loop.addTimer(now + 30 * kLoopMs, 0, [&] { order.push_back(3); });
+  const auto cancelled = loop.addTimer(now + 20 * kLoopMs, 0, [&] { order.push_back(99); });
+  loop.addTimer(now + 10 * kLoopMs, 0, [&] {
     order.push_back(1);
     loop.cancelTimer(cancelled);
   });
   int ticks = 0;
   EventLoop::TimerId periodic = 0;
-  periodic = loop.addTimer(now + 5 * kMs, 4 * kMs, [&] {
+  periodic = loop.addTimer(now + 5 * kLoopMs, 4 * kLoopMs, [&] {
     if (++ticks == 3) loop.cancelTimer(periodic);
   });
   // Stops once everything has had its turn, however late a busy machine runs the loop.
-  loop.addTimer(now + 40 * kMs, 5 * kMs, [&] {
+  loop.addTimer(now + 40 * kLoopMs, 5 * kLoopMs, [&] {
     if (ticks == 3) loop.stop();
   });
   loop.run();
   EXPECT_EQ(order, (std::vector<int>{1, 3}));
   EXPECT_EQ(ticks, 3);
-  EXPECT_GE(monotonicNowNs() - now, 40 * kMs);
+  EXPECT_GE(monotonicNowNs() - now, 40 * kLoopMs);
 }
 
 TEST(EventLoopTest, SignalsArriveAsEvents) {
@@ -78,7 +78,7 @@ TEST(FrameQueueTest, FramesFromAnotherThreadWakeTheLoopInOrder) {
       if (i % 100 == 0) std::this_thread::yield();
     }
   });
-  loop.addTimer(monotonicNowNs() + 30'000 * kMs, 0, [&] { loop.stop(); });  // a deadline, not a wait
+  loop.addTimer(monotonicNowNs() + 30'000 * kLoopMs, 0, [&] { loop.stop(); });  // a deadline, not a wait
   loop.run();
   producer.join();
   ASSERT_EQ(seen.size() + queue.drops(), static_cast<size_t>(kFrames));

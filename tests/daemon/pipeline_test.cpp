@@ -16,7 +16,7 @@ namespace tsattitude::daemon {
 namespace {
 
 constexpr double kRadToDeg = 57.29577951308232;
-constexpr MonoNs kMs = 1'000'000;
+constexpr MonoNs kPipeMs = 1'000'000;
 
 struct Fixture {
   formats::Calibration cal;
@@ -58,10 +58,10 @@ TEST(PipelineTest, NoiseFreeSamplesGiveTheTruthBack) {
   std::mt19937_64 rng(1);
   const MonoNs t0 = 5'000'000'000;
   for (int i = 0; i < 6; ++i) {
-    p.addInclinometer(sensor.inclinometerAt(t0 + i * 20 * kMs, rng));
-    p.addStation(sensor.stationAt(t0 + i * 20 * kMs + 3 * kMs, rng));
+    p.addInclinometer(sensor.inclinometerAt(t0 + i * 20 * kPipeMs, rng));
+    p.addStation(sensor.stationAt(t0 + i * 20 * kPipeMs + 3 * kPipeMs, rng));
   }
-  const MonoNs t = t0 + 50 * kMs;
+  const MonoNs t = t0 + 50 * kPipeMs;
   const Pose& pose = p.process(sensor.spotAt(t, 1, rng), 0);
   ASSERT_TRUE(pose.valid) << pose.reason;
   EXPECT_TRUE(pose.inclinometer_interpolated);
@@ -71,7 +71,7 @@ TEST(PipelineTest, NoiseFreeSamplesGiveTheTruthBack) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(pose.body.ypr_deg[i], truth.ypr_rad[i] * kRadToDeg, 1e-7) << i;
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(pose.body.position_nenh_m[i], truth.prism_nenh_m[i], 1e-7) << i;
   EXPECT_EQ(pose.seq, 1u);
-  EXPECT_EQ(p.process(sensor.spotAt(t + 10 * kMs, 2, rng), 0).seq, 2u);
+  EXPECT_EQ(p.process(sensor.spotAt(t + 10 * kPipeMs, 2, rng), 0).seq, 2u);
   EXPECT_EQ(p.historySize(), 2u);
   EXPECT_EQ(p.recent(1).seq, 1u);
 }
@@ -80,7 +80,7 @@ TEST(PipelineTest, StaleOrMissingSamplesFlagThePoseInvalid) {
   Fixture f;
   SyntheticSensor sensor(f.syn, f.station, f.noise, f.model);
   PipelineSettings s = f.settings();
-  s.max_sample_age_ns = 50 * kMs;
+  s.max_sample_age_ns = 50 * kPipeMs;
   Pipeline p(s, f.model, Eigen::Vector3d::Zero());
   std::mt19937_64 rng(1);
   const MonoNs t0 = 5'000'000'000;
@@ -91,13 +91,13 @@ TEST(PipelineTest, StaleOrMissingSamplesFlagThePoseInvalid) {
   EXPECT_TRUE(none.flags & kFlagStationStale);
   p.addInclinometer(sensor.inclinometerAt(t0, rng));
   p.addStation(sensor.stationAt(t0, rng));
-  EXPECT_TRUE(p.process(sensor.spotAt(t0 + 40 * kMs, 2, rng), 0).valid);
-  const Pose& old = p.process(sensor.spotAt(t0 + 60 * kMs, 3, rng), 0);
+  EXPECT_TRUE(p.process(sensor.spotAt(t0 + 40 * kPipeMs, 2, rng), 0).valid);
+  const Pose& old = p.process(sensor.spotAt(t0 + 60 * kPipeMs, 3, rng), 0);
   EXPECT_FALSE(old.valid);
   EXPECT_TRUE(old.stale);
   EXPECT_STREQ(old.reason, "inclinometer sample too old");
   SpotSample no_spot;
-  no_spot.t_ns = t0 + 10 * kMs;
+  no_spot.t_ns = t0 + 10 * kPipeMs;
   no_spot.reason = "no spot found";
   const Pose& dark = p.process(no_spot, 0);
   EXPECT_FALSE(dark.valid);

@@ -6,17 +6,17 @@
 namespace tsattitude::formats {
 namespace {
 
-const std::string kData = TSATTITUDE_TEST_DATA_DIR;
+const std::string kObsData = TSATTITUDE_TEST_DATA_DIR;
 const std::string kHeader = std::string(kObservationHeader) + "\n";
 
-void expectError(const std::string& text, const std::vector<std::string>& parts) {
+void expectObservationsError(const std::string& text, const std::vector<std::string>& parts) {
   auto r = parseObservations(text, "obs.csv");
   ASSERT_FALSE(r.ok()) << "accepted a bad file";
   for (const auto& p : parts) EXPECT_NE(r.message().find(p), std::string::npos) << r.message() << " lacks " << p;
 }
 
 TEST(Observations, ReadsTheSharedBench) {
-  auto r = readObservations(kData + "/bench-seed1/observations.csv");
+  auto r = readObservations(kObsData + "/bench-seed1/observations.csv");
   ASSERT_TRUE(r.ok()) << r.message();
   ASSERT_EQ(r->rows.size(), 234u);
   EXPECT_EQ(r->rows[0].step, Step::kReference);
@@ -51,22 +51,22 @@ TEST(Observations, CommentsExtraColumnsAndCrlf) {
 }
 
 TEST(Observations, MalformedLinesNameLineAndColumn) {
-  expectError(kHeader + "imaging,1,2,0,5.6,1.57,8,abc,500,0.01,-0.02\n", {"obs.csv:2:", "column 8 (u_px)", "'abc'"});
-  expectError(kHeader + "imaging,1,2,0,5.6,1.57,8,600,500,0.01\n", {"obs.csv:2:", "10 fields", "11"});
-  expectError(kHeader + "imaging,1,2,0,5.6,1.57,8,600,,0.01,0.02\n", {"obs.csv:2:", "column 9 (v_px)", "empty"});
-  expectError(kHeader + "imagine,1,2,0,5.6,1.57,8,600,500,0.01,0.02\n", {"obs.csv:2:", "column 1", "imagine"});
-  expectError(kHeader + "imaging,1,2,0,nan,1.57,8,600,500,0.01,0.02\n", {"obs.csv:2:", "column 5 (hz_rad)", "finite"});
-  expectError(kHeader + "imaging,1,2,0,5.6,1.57,8,600,500,0.01,0.02x\n", {"obs.csv:2:", "column 11 (mu_rad)"});
+  expectObservationsError(kHeader + "imaging,1,2,0,5.6,1.57,8,abc,500,0.01,-0.02\n", {"obs.csv:2:", "column 8 (u_px)", "'abc'"});
+  expectObservationsError(kHeader + "imaging,1,2,0,5.6,1.57,8,600,500,0.01\n", {"obs.csv:2:", "10 fields", "11"});
+  expectObservationsError(kHeader + "imaging,1,2,0,5.6,1.57,8,600,,0.01,0.02\n", {"obs.csv:2:", "column 9 (v_px)", "empty"});
+  expectObservationsError(kHeader + "imagine,1,2,0,5.6,1.57,8,600,500,0.01,0.02\n", {"obs.csv:2:", "column 1", "imagine"});
+  expectObservationsError(kHeader + "imaging,1,2,0,nan,1.57,8,600,500,0.01,0.02\n", {"obs.csv:2:", "column 5 (hz_rad)", "finite"});
+  expectObservationsError(kHeader + "imaging,1,2,0,5.6,1.57,8,600,500,0.01,0.02x\n", {"obs.csv:2:", "column 11 (mu_rad)"});
 }
 
 TEST(Observations, DuplicateOrMissingColumnsAreRejected) {
-  expectError("step,alpha_deg,beta_deg,gamma_deg,hz_rad,v_rad,dist_m,u_px,v_px,eta_rad,mu_rad,u_px\n",
+  expectObservationsError("step,alpha_deg,beta_deg,gamma_deg,hz_rad,v_rad,dist_m,u_px,v_px,eta_rad,mu_rad,u_px\n",
               {"obs.csv:1:", "'u_px' twice"});
-  expectError("step,alpha_deg,beta_deg,gamma_deg,hz_rad,v_rad,dist_m,u_px,v_px,eta_rad\n",
+  expectObservationsError("step,alpha_deg,beta_deg,gamma_deg,hz_rad,v_rad,dist_m,u_px,v_px,eta_rad\n",
               {"obs.csv:1:", "column 11 must be 'mu_rad'", "missing"});
-  expectError("step,beta_deg,alpha_deg,gamma_deg,hz_rad,v_rad,dist_m,u_px,v_px,eta_rad,mu_rad\n",
+  expectObservationsError("step,beta_deg,alpha_deg,gamma_deg,hz_rad,v_rad,dist_m,u_px,v_px,eta_rad,mu_rad\n",
               {"column 2 must be 'alpha_deg'", "order is fixed"});
-  expectError("# only a comment\n", {"obs.csv", "no header"});
+  expectObservationsError("# only a comment\n", {"obs.csv", "no header"});
 }
 
 }  // namespace

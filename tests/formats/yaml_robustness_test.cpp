@@ -14,7 +14,7 @@
 namespace tsattitude::formats {
 namespace {
 
-const std::string kData = TSATTITUDE_TEST_DATA_DIR;
+const std::string kYamlData = TSATTITUDE_TEST_DATA_DIR;
 const std::string kSource = TSATTITUDE_SOURCE_DIR;
 
 // Runs `f` on a thread with a 1 MiB stack (a worker thread may have far less than the main thread's 8 MiB).
@@ -68,7 +68,7 @@ TEST(YamlRobustness, DeepNestingIsAnErrorNamingTheLine) {
 }
 
 TEST(YamlRobustness, BracketsInStringsAndCommentsDoNotCount) {
-  auto text = readFile(kData + "/bench-seed1/truth-calibration.yaml");
+  auto text = readFile(kYamlData + "/bench-seed1/truth-calibration.yaml");
   ASSERT_TRUE(text.ok());
   const std::string extra = "\n# ]]]]]] [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[\n";
   auto c = parseCalibration(*text + extra, "cal.yaml");
@@ -99,7 +99,7 @@ TEST(YamlRobustness, SyntaxErrorsNameLineAndColumn) {
 
 // Found by reading the code for calibration_yaml_fuzz (its seeds tests/data/fuzz/calibration_yaml_fuzz/finding_*).
 TEST(YamlRobustness, CountsSigmasAndRmsAreValidated) {
-  auto text = readFile(kData + "/fuzz/calibration_yaml_fuzz/full");
+  auto text = readFile(kYamlData + "/fuzz/calibration_yaml_fuzz/full");
   ASSERT_TRUE(text.ok());
   ASSERT_TRUE(parseCalibration(*text, "cal.yaml").ok());
   auto with = [&](const std::string& from, const std::string& to) {
@@ -128,7 +128,7 @@ TEST(YamlRobustness, CountsSigmasAndRmsAreValidated) {
 // Was: `created` written unquoted and control bytes of the sensor's names written raw, so a written file read back
 // differently (or not at all).
 TEST(YamlRobustness, WrittenTextReadsBackExactly) {
-  auto text = readFile(kData + "/fuzz/calibration_yaml_fuzz/full");
+  auto text = readFile(kYamlData + "/fuzz/calibration_yaml_fuzz/full");
   ASSERT_TRUE(text.ok());
   auto c = parseCalibration(*text, "cal.yaml");
   ASSERT_TRUE(c.ok());

@@ -10,7 +10,7 @@
 namespace tsattitude::model {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
+constexpr double kRadPerDeg = 3.14159265358979323846 / 180;
 
 Eigen::Vector3d perturb(const Eigen::Vector3d& v, double sigma, std::mt19937& rng) {
   std::normal_distribution<double> n(0, sigma);
@@ -32,7 +32,7 @@ TEST(Attitude, YawPitchRollIsTheInverseOfEq10OnBodyFromStation) {
 TEST(Attitude, CovarianceMatchesMonteCarlo) {
   std::mt19937 rng(17);
   const Eigen::Matrix3d station_from_body = tableFromBase(0.6, 0.15, -0.1).transpose();
-  const Eigen::Vector3d beam = beamInStation(0.6, 88 * kDeg);
+  const Eigen::Vector3d beam = beamInStation(0.6, 88 * kRadPerDeg);
   const Eigen::Vector3d up(0, 0, 1);
   const Eigen::Vector3d beam_body = station_from_body.transpose() * beam;
   const Eigen::Vector3d up_body = station_from_body.transpose() * up;

@@ -19,12 +19,12 @@ using devices::AclTable;
 using devices::HealthState;
 using testing::eventually;
 
-struct Param {
+struct TableParam {
   const char* framing;
   bool words;
 };
 
-class TableSimTest : public ::testing::TestWithParam<Param> {
+class TableSimTest : public ::testing::TestWithParam<TableParam> {
  protected:
   void SetUp() override {
     AclTableSimConfig c;
@@ -104,8 +104,8 @@ TEST_P(TableSimTest, SilenceIsATimeout) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Framings, TableSimTest,
-                         ::testing::Values(Param{"line", false}, Param{"line", true}, Param{"prefixed", false}),
-                         [](const ::testing::TestParamInfo<Param>& p) {
+                         ::testing::Values(TableParam{"line", false}, TableParam{"line", true}, TableParam{"prefixed", false}),
+                         [](const ::testing::TestParamInfo<TableParam>& p) {
                            return std::string(p.param.framing) + (p.param.words ? "Words" : "Letters");
                          });
 
