@@ -150,18 +150,8 @@ void DeviceInputs::drain(const std::function<void(const InclinometerSample&)>& o
     bool have_inc = false, have_sta = false;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (inclinometer_ring_.size) {
-        inc = inclinometer_ring_.items[inclinometer_ring_.head];
-        inclinometer_ring_.head = (inclinometer_ring_.head + 1) % kRing;
-        --inclinometer_ring_.size;
-        have_inc = true;
-      }
-      if (station_ring_.size) {
-        sta = station_ring_.items[station_ring_.head];
-        station_ring_.head = (station_ring_.head + 1) % kRing;
-        --station_ring_.size;
-        have_sta = true;
-      }
+      have_inc = inclinometer_ring_.pop(&inc);
+      have_sta = station_ring_.pop(&sta);
     }
     if (!have_inc && !have_sta) return;
     if (have_inc) on_inclinometer(inc);
@@ -190,13 +180,7 @@ void DeviceInputs::stationThread() {
   auto push = [this](const StationSample& s) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (station_ring_.size == kRing) {
-        station_ring_.head = (station_ring_.head + 1) % kRing;
-        --station_ring_.size;
-        dropped_.fetch_add(1);
-      }
-      station_ring_.items[(station_ring_.head + station_ring_.size) % kRing] = s;
-      ++station_ring_.size;
+      if (station_ring_.push(s)) dropped_.fetch_add(1);
     }
     signal();
   };
@@ -311,13 +295,7 @@ void DeviceInputs::inclinometerThread() {
     s.error_count = errors();
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (inclinometer_ring_.size == kRing) {
-        inclinometer_ring_.head = (inclinometer_ring_.head + 1) % kRing;
-        --inclinometer_ring_.size;
-        dropped_.fetch_add(1);
-      }
-      inclinometer_ring_.items[(inclinometer_ring_.head + inclinometer_ring_.size) % kRing] = s;
-      ++inclinometer_ring_.size;
+      if (inclinometer_ring_.push(s)) dropped_.fetch_add(1);
     }
     signal();
     setHealth(inclinometer_, {DeviceState::kGood, 0, "reading"}, errors(), "inclinometer");

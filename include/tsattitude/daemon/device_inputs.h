@@ -76,10 +76,29 @@ class DeviceInputs {
   std::uint64_t droppedSamples() const { return dropped_.load(); }
 
  private:
+  // A bounded FIFO of samples (capacity items.size()), under mutex_: a push when full drops the oldest.
   template <typename T>
   struct Ring {
     std::vector<T> items;
     size_t head = 0, size = 0;
+    // True when the oldest sample was dropped to make room.
+    bool push(const T& s) {
+      const bool full = size == items.size();
+      if (full) {
+        head = (head + 1) % items.size();
+        --size;
+      }
+      items[(head + size) % items.size()] = s;
+      ++size;
+      return full;
+    }
+    bool pop(T* out) {
+      if (size == 0) return false;
+      *out = items[head];
+      head = (head + 1) % items.size();
+      --size;
+      return true;
+    }
   };
   struct Slot {
     DeviceReport report;
