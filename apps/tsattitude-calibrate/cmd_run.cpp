@@ -189,7 +189,9 @@ class Bench {
     for (int attempt = 0; attempt < c_.pose_tries; ++attempt) {
       if (attempt > 0) flags += flags.empty() ? "retried" : "|retried";
       if (auto s = move(p.pose); !s) return s.error();
-      // The station: locked, else re-acquire (FineAdjust + LockIn) and take the pose again.
+      // The station: locked, else re-acquire (FineAdjust + LockIn) and go on with this try's readings. Regaining
+      // the lock does not use up a try: a lock lost during the last try's readings is seen at the next try's check,
+      // and that try must still take the pose (it used to end the pose as "lock not regained" with the lock back).
       auto lock = ts_.lockStatus();
       if (!lock || *lock != devices::LockStatus::kLockedIn) {
         flags += flags.empty() ? "relocked" : "|relocked";
@@ -197,7 +199,6 @@ class Bench {
           if (attempt + 1 < c_.pose_tries) continue;
           return fail("lock not regained: " + s.message());
         }
-        continue;  // retry the pose with the lock regained
       }
       // Steady station angles.
       std::vector<double> hz, v, d;
@@ -306,7 +307,7 @@ class Bench {
       row.flags = flags;
       return row;
     }
-    return fail("lock not regained after " + std::to_string(c_.pose_tries) + " tries");
+    return fail("no try made (pose_tries " + std::to_string(c_.pose_tries) + ")");
   }
   // Whether the last take() failed because the inclinometer did not answer at all.
   bool inclinometerSilent() const { return last_inclinometer_silent_; }

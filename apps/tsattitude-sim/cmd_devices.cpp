@@ -13,12 +13,15 @@
 // averages) makes the frames at a pose cycle through P noise realisations, so any P consecutive frames are the same
 // P images and the pose's averaged centroid is the same number in every run (statistically P independent frames).
 // --control FIFO: a named pipe the simulator creates and reads fault commands from, one a line (docs/simulator.md):
-//   lock-lost | spot-hidden | spot-shown | interlock-open (held open) | interlock-trip (momentary) |
+//   lock-lost | lock-lost-after K (once the station has answered K more distance measurements) |
+//   spot-hidden | spot-shown | interlock-open (held open) | interlock-trip (momentary) |
 //   interlock-release | inclinometer-silent | inclinometer-back |
 //   station-hangup MS | inclinometer-hangup MS (unplugged for MS ms; −1: until station-back / inclinometer-plugged) |
 //   station-garbled | station-clean | inclinometer-garbled | inclinometer-clean | station-silent | station-talk |
 //   inclinometer-offset X_DEG Y_DEG | station-override D_M HZ_RAD V_RAD (nan: keep; --motion only) |
-//   station-normal | camera-stop | camera-start | camera-packet-loss RATIO
+//   station-normal | camera-stop | camera-start | camera-packet-loss RATIO |
+//   at-move N COMMAND (COMMAND when the table accepts its N-th move, before it answers: a fault the client cannot
+//   outrun; a move begins with a position demand on axis 1, the first since start is 1)
 // --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
 // --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
 // for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
@@ -38,7 +41,10 @@
 #include <sstream>
 #include <filesystem>
 #include <iostream>
+#include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 
 #include "command.h"
 #include "tsattitude/base/file.h"
@@ -56,13 +62,16 @@ namespace tsattitude::cli {
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
-volatile std::sig_atomic_t g_lose_lock = 0;
-volatile std::sig_atomic_t g_toggle_spot = 0;
 void onSignal(int) { g_stop = 1; }
-// Faults for the bench run's tests, with --bench: SIGUSR1 = the total station loses its lock (once), SIGUSR2 = the
-// spot disappears from the camera's frames / comes back (toggle).
-void onUsr1(int) { g_lose_lock = 1; }
-void onUsr2(int) { g_toggle_spot = 1; }
+
+// Control commands keyed to the table's moves (`at-move N COMMAND`): run on the table simulator's thread when it
+// accepts move N, before its reply, so the client cannot outrun them. The mutex also keeps the main loop's commands
+// from running at the same time as these.
+struct MoveFaults {
+  std::mutex mutex;
+  std::multimap<std::uint64_t, std::string> due;
+  std::function<void(const std::string&)> run;
+};
 
 struct DevicesArgs {
   std::string config_path;
@@ -143,14 +152,18 @@ int runDevices(const DevicesArgs& a) {
   sa.sa_handler = onSignal;
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
-  struct sigaction su1{};
-  su1.sa_handler = onUsr1;
-  sigaction(SIGUSR1, &su1, nullptr);
-  struct sigaction su2{};
-  su2.sa_handler = onUsr2;
-  sigaction(SIGUSR2, &su2, nullptr);
+  MoveFaults move_faults;  // (before the instruments: their threads, which call it, stop first)
   sim::SimulatedInstruments instruments(config, moving ? static_cast<const sim::InstrumentWorld*>(moving.get())
                                                       : static_cast<const sim::InstrumentWorld*>(world.get()));
+  instruments.table().setMoveHook([&move_faults](std::uint64_t move) {
+    std::lock_guard<std::mutex> lock(move_faults.mutex);
+    auto [first, last] = move_faults.due.equal_range(move);
+    for (auto it = first; it != last; ++it) {
+      log::info("sim", "at move " + std::to_string(move) + ":");
+      move_faults.run(it->second);
+    }
+    move_faults.due.erase(first, last);
+  });
   if (auto s = instruments.start(); !s) {
     log::error("sim", s.message());
     return 1;
@@ -242,8 +255,26 @@ int runDevices(const DevicesArgs& a) {
       const double d = std::strtod(v.c_str(), &end);
       return end && *end == 0 ? d : fallback;
     };
-    if (c == "lock-lost") {
+    if (c == "at-move") {
+      std::uint64_t move = 0;
+      std::string rest;
+      if (!(in >> move) || !std::getline(in >> std::ws, rest) || rest.empty() || move == 0) {
+        log::warning("sim", a.control + ": '" + text + "': at-move wants a move number (1…) and a command");
+        return;
+      }
+      const std::uint64_t done = instruments.table().moves();
+      if (move <= done) {
+        log::warning("sim", a.control + ": '" + text + "': the table has made " + std::to_string(done) +
+                                " moves already; not scheduled");
+        return;
+      }
+      move_faults.due.emplace(move, rest);
+      log::info("sim", "scheduled: " + text);
+      return;
+    } else if (c == "lock-lost") {
       instruments.totalStation().loseLock();
+    } else if (c == "lock-lost-after") {
+      instruments.totalStation().loseLockAfter(int(number(1)));
     } else if (c == "spot-hidden" && world) {
       world->setSpotHidden(true);
     } else if (c == "spot-shown" && world) {
@@ -292,7 +323,7 @@ int runDevices(const DevicesArgs& a) {
     }
     log::info("sim", "fault: " + text);
   };
-  bool spot_hidden = false;
+  move_faults.run = command;  // (only called for commands scheduled below, so set before any is)
   while (!g_stop) {
     if (control.valid()) {
       char buf[256];
@@ -301,7 +332,9 @@ int runDevices(const DevicesArgs& a) {
       for (size_t nl; (nl = control_buffer.find('\n')) != std::string::npos;) {
         std::string line(trim(std::string_view(control_buffer).substr(0, nl)));
         control_buffer.erase(0, nl + 1);
-        if (!line.empty()) command(line);
+        if (line.empty()) continue;
+        std::lock_guard<std::mutex> lock(move_faults.mutex);
+        command(line);
       }
     }
     ::poll(nullptr, 0, 10);  // the simulators run on their own threads
@@ -312,17 +345,6 @@ int runDevices(const DevicesArgs& a) {
                    static_cast<long long>(t), m.ypr_deg[0], m.ypr_deg[1], m.ypr_deg[2], m.nenh_m[0], m.nenh_m[1],
                    m.nenh_m[2]);
       std::fflush(motion_truth);
-    }
-    if (g_lose_lock) {
-      g_lose_lock = 0;
-      instruments.totalStation().loseLock();
-      log::info("sim", "fault: the total station lost its lock");
-    }
-    if (g_toggle_spot && world) {
-      g_toggle_spot = 0;
-      spot_hidden = !spot_hidden;
-      world->setSpotHidden(spot_hidden);
-      log::info("sim", spot_hidden ? "fault: the spot is hidden" : "fault: the spot is back");
     }
   }
   if (camera) camera->stop();

@@ -141,8 +141,11 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
       if (!distance_valid_ || tracking_lost) {
         return send(1285, {hz(), v(), "0"}, config_.measurement_latency_ms);
       }
-      return send(0, {hz(), v(), encodeGeoComDouble(truth.slope_distance_m + config_.distance_noise_m * noise(now), 5)},
-                  config_.measurement_latency_ms);
+      send(0, {hz(), v(), encodeGeoComDouble(truth.slope_distance_m + config_.distance_noise_m * noise(now), 5)},
+           config_.measurement_latency_ms);
+      int left = lose_lock_after_.load();
+      if (left > 0 && lose_lock_after_.compare_exchange_strong(left, left - 1) && left == 1) lock_status_ = 0;
+      return;
     }
     case 9037: {
       if (!argCount(3)) return send(kIvParam, {});

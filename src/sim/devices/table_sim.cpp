@@ -200,6 +200,7 @@ devices::AclReply AclTableSimulator::execute(std::string_view message, MonoNs no
       }
       double target = leaf == "Position" ? *v : table_.axis(a, now).demand_deg + *v;
       table_.setDemand(a, target, now);
+      if (a == 1 && leaf == "Position") ++moves_;
     } else if (top == "Read" && !leaf.empty()) {
       int a = axisArg(0);
       if (!a) {
@@ -251,7 +252,11 @@ void AclTableSimulator::onBytes(const std::uint8_t* data, std::size_t n, MonoNs 
     if (e.kind != serial::LineSplitter::Event::kLine) return;
     countRequest();
     bool has_query = e.line.find('?') != std::string_view::npos;
+    const std::uint64_t moves_before = moves_;
     devices::AclReply r = execute(e.line, now);
+    if (move_hook_) {
+      for (std::uint64_t m = moves_before + 1; m <= moves_; ++m) move_hook_(m);
+    }
     if (has_query || framing_->commandsAnswered()) reply(framing_->encode(r));
   });
 }

@@ -45,6 +45,9 @@ class GeoComSimulator final : public SimulatorBase {
   // The next `count` replies to `rpc` (-1: any RPC) carry RC = rc (or RC_COM = rc when as_com).
   void injectReturnCode(int rpc, int rc, int count = 1, bool as_com = false);
   void loseLock();
+  // The lock is lost once the station has answered `measurements` more distance measurements (TMC_GetSimpleMea,
+  // TMC_QuickDist): a lock lost in the middle of a client's readings, between its lock check and its last sample.
+  void loseLockAfter(int measurements) { lose_lock_after_ = measurements; }
   int lockStatus() const { return lock_status_; }
   bool lockMode() const { return lock_on_; }
   int edmMode() const { return edm_mode_; }
@@ -64,6 +67,7 @@ class GeoComSimulator final : public SimulatorBase {
 
   std::atomic<bool> atr_on_{false}, lock_on_{false};
   std::atomic<int> edm_mode_{2}, lock_status_{0};
+  std::atomic<int> lose_lock_after_{-1};
   bool fine_adjusted_ = false;
   bool distance_valid_ = false;
 

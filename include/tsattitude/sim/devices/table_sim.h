@@ -13,6 +13,8 @@
 
 #include <array>
 #include <atomic>
+#include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -43,6 +45,12 @@ class AclTableSimulator final : public SimulatorBase {
   void holdInterlockOpen(bool held);
   // For tests and the fuzzer: execute one message and return the reply (also what goes out on the wire).
   devices::AclReply execute(std::string_view message, MonoNs now);
+  // Moves: a position demand accepted on axis 1 begins one (a driver demands axis 1 first, then the others). The
+  // hook is called with the move's number (1 = the first since start) on the simulator's thread, outside its lock
+  // and before the demand's reply goes out, so what it changes is in place before the driver can read anything of
+  // that move. Set it before start(). Faults keyed to a move cannot be outrun by the client (docs/simulator.md).
+  void setMoveHook(std::function<void(std::uint64_t move)> hook) { move_hook_ = std::move(hook); }
+  std::uint64_t moves() const { return moves_; }
 
  protected:
   void onBytes(const std::uint8_t* data, std::size_t n, MonoNs now) override;
@@ -57,6 +65,8 @@ class AclTableSimulator final : public SimulatorBase {
   std::array<bool, 3> interlock_closed_{};
   std::array<char, 3> mode_{{'O', 'O', 'O'}};
   bool interlock_held_open_ = false;
+  std::atomic<std::uint64_t> moves_{0};
+  std::function<void(std::uint64_t)> move_hook_;
 };
 
 }  // namespace tsattitude::sim
