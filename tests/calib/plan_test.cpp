@@ -2,6 +2,9 @@
 // simulated bench of that plan reports.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "tsattitude/calib/calibrate.h"
 #include "tsattitude/calib/plan.h"
 #include "tsattitude/sim/bench.h"
@@ -30,14 +33,26 @@ TEST(CalibPlan, PaperPlanIsThePapersGridInAShortOrder) {
   EXPECT_EQ(p->poses.front().step, formats::Step::kReference);
   EXPECT_EQ(p->imaging_poses, 208);
   EXPECT_EQ(p->inclinometer_poses, 25);
-  // Consecutive imaging poses are one grid step apart (2°) except at the row turns (also 2°): 207 moves of 2°.
+  // Consecutive imaging poses are one grid step apart (2°) except at the row turns (also 2°): 207 moves of 2°. The
+  // inclinometer's poses are 5° apart in the same way: 24 moves of 5°. (Every axis counts, roll included.)
   EXPECT_LT(p->travel_deg, 0.7 * p->raster_travel_deg);
-  for (size_t i = 2; i < p->poses.size(); ++i) {
-    if (p->poses[i].step != p->poses[i - 1].step) continue;
-    const double step = std::max(std::abs(p->poses[i].alpha_deg - p->poses[i - 1].alpha_deg),
-                                 std::abs(p->poses[i].beta_deg - p->poses[i - 1].beta_deg));
-    EXPECT_LE(step, 5.0) << i;
+  int imaging_moves = 0, inclinometer_moves = 0;
+  for (size_t i = 1; i < p->poses.size(); ++i) {
+    const auto& a = p->poses[i - 1];
+    const auto& b = p->poses[i];
+    if (a.step != b.step) continue;
+    const double step = std::max({std::abs(b.alpha_deg - a.alpha_deg), std::abs(b.beta_deg - a.beta_deg),
+                                  std::abs(b.gamma_deg - a.gamma_deg)});
+    if (b.step == formats::Step::kImaging) {
+      EXPECT_EQ(step, 2.0) << "imaging pose " << i;
+      ++imaging_moves;
+    } else if (b.step == formats::Step::kInclinometer) {
+      EXPECT_EQ(step, 5.0) << "inclinometer pose " << i;
+      ++inclinometer_moves;
+    }
   }
+  EXPECT_EQ(imaging_moves, 207);
+  EXPECT_EQ(inclinometer_moves, 24);
 }
 
 // The prediction (Jacobian at the nominal model, σ_spot from the sensor file) agrees with the covariance of a real
