@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <ctime>
 #include <set>
+#include <vector>
 
 #include "daemon/daemon_harness.h"
 #include "fakes/run_command.h"
@@ -106,17 +107,18 @@ TEST_F(DaemonProcessTest, AnswersEveryRequest) {
   auto sub = c.request(R"({"request":"subscribe","max_rate_hz":20})");
   ASSERT_TRUE(sub);
   EXPECT_EQ((*sub)["type"], "subscribed");
-  // At most 20 Hz from a 100 Hz source: successive poses at least ~50 ms apart in exposure time.
-  std::int64_t last = 0;
-  for (int i = 0; i < 6; ++i) {
+  // At most 20 Hz from a 100 Hz source: successive poses at least ~50 ms apart in exposure time (more than 40 ms:
+  // the source's frames are 10 ms apart, so an unlimited stream would give 10 ms gaps). Five gaps are checked.
+  std::vector<std::int64_t> times;
+  for (int i = 0; i < 50 && times.size() < 6; ++i) {
     auto p = c.readJson();
     ASSERT_TRUE(p);
     if ((*p)["type"] != "pose") continue;  // the pose reply may interleave
-    const std::int64_t t = (*p)["pose"]["mono_ns"].get<std::int64_t>();
-    if (last) {
-      EXPECT_GT(t - last, 40'000'000) << "rate limit not applied";
-    }
-    last = t;
+    times.push_back((*p)["pose"]["mono_ns"].get<std::int64_t>());
+  }
+  ASSERT_EQ(times.size(), 6u) << "the subscription sent fewer than 6 poses";
+  for (size_t i = 1; i < times.size(); ++i) {
+    EXPECT_GT(times[i] - times[i - 1], 40'000'000) << "rate limit not applied between poses " << i - 1 << " and " << i;
   }
   c.send(R"({"request":"unsubscribe"})"
          "\n");
