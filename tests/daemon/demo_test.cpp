@@ -1,12 +1,16 @@
 // scripts/demo --no-view, as the README runs it, with this build's programs (--bin) and free ports instead of
-// 7400/7401 (a CI machine may have those taken): poses on the protocol port, an ATT on the gpsd-compatible port,
-// and SIGTERM stops the script and every child (both ports closed afterwards).
+// 7400/7401 (a CI machine may have those taken): the moving virtual sensor's attitude and position served on the
+// protocol port, each pose against the simulator's truth (motion-truth.jsonl) within its served σ; ATT reports on
+// the gpsd-compatible port carrying exactly a served pose's attitude; and SIGTERM stops the script and every child
+// (both ports closed afterwards).
 #include <gtest/gtest.h>
 
 #include <netinet/in.h>
 #include <sys/socket.h>
 
-#include "daemon_harness.h"
+#include <cmath>
+
+#include "daemon_sim_harness.h"
 
 namespace tsattitude::testing {
 namespace {
@@ -60,24 +64,89 @@ TEST(Demo, ServesPosesAndAttUntilStopped) {
       << log();
   ASSERT_EQ(exited(), -1) << log();
   ASSERT_TRUE(pose);
-  EXPECT_TRUE((*pose)["pose"]["body"]["attitude_deg"]["yaw"].is_number());
 
-  // An ATT on the gpsd-compatible port after ?WATCH.
+  // Every pose served over 5 s against the truth at its own instant. Bound per pose and axis: 6σ of the served σ (a
+  // Gaussian leaves it once in 5e8) plus the truth's rate times 10 ms, the timing allowance while the sensor moves
+  // (the demo swings at up to 0.16°/s; docs/daemon.md: a few ms of frame-time offset are known and not yet in the
+  // served σ). A wrong sign, axis, unit or frame is off by far more (the swing is 3°, the σ 1e-3° or less).
+  LineClient sub(port);
+  ASSERT_TRUE(sub.connected());
+  ASSERT_TRUE(sub.send("{\"request\":\"subscribe\"}\n"));
+  std::vector<nlohmann::json> served;
+  const auto window_end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (std::chrono::steady_clock::now() < window_end) {
+    auto j = sub.readJson(10);
+    ASSERT_TRUE(j) << log();
+    if ((*j)["type"] == "pose" && (*j)["pose"]["valid"] == true) served.push_back((*j)["pose"]);
+  }
+  ASSERT_GE(served.size(), 100u) << "valid poses in 5 s";
+  MotionTruth truth;
+  truth.load(dir + "/out/sim/motion-truth.jsonl");
+  const char* axes[3] = {"yaw", "pitch", "roll"};
+  const char* pos[3] = {"n", "e", "h"};
+  size_t compared = 0;
+  double worst[3] = {0, 0, 0};
+  for (const auto& p : served) {
+    const MonoNs t = p["mono_ns"].get<MonoNs>();
+    const auto at = truth.at(t), before = truth.at(t - 50'000'000), after = truth.at(t + 50'000'000);
+    if (!at || !before || !after) continue;
+    const auto& b = p["body"];
+    for (size_t k = 0; k < 3; ++k) {
+      const double err = b["attitude_deg"][axes[k]].get<double>() - (*at)[k];
+      const double sigma = b["attitude_sigma_deg"][axes[k]].get<double>();
+      const double rate = ((*after)[k] - (*before)[k]) / 0.1;  // deg/s
+      const double bound = 6 * sigma + std::abs(rate) * 0.010;
+      EXPECT_LE(std::abs(err), bound) << axes[k] << " at mono_ns " << t << ": error " << err << " deg, sigma " << sigma;
+      worst[k] = std::max(worst[k], std::abs(err) / bound);
+    }
+    double err2 = 0, sigma2 = 0;
+    for (size_t k = 0; k < 3; ++k) {
+      const double e = b["position_m"][pos[k]].get<double>() - (*at)[3 + k];
+      const double sk = b["position_sigma_m"][pos[k]].get<double>();
+      err2 += e * e, sigma2 += sk * sk;
+    }
+    // 1 mm (the prism swings with the sensor: ≈ 0.4 mm/s, so 10 ms are 4 µm) plus 6σ of the 3-D σ served.
+    EXPECT_LE(std::sqrt(err2), 1e-3 + 6 * std::sqrt(sigma2)) << "position at mono_ns " << t;
+    ++compared;
+  }
+  EXPECT_GE(compared, 100u) << "poses with the truth around them";
+  std::printf("demo: %zu poses against the truth; largest error / bound: yaw %.2f pitch %.2f roll %.2f\n", compared,
+              worst[0], worst[1], worst[2]);
+
+  // ATT reports on the gpsd-compatible port after ?WATCH: each is a served pose (the same exposure time, to the
+  // millisecond ATT gives) with its attitude to ATT's precision (%.3f: half a unit of the last digit).
   LineClient g(gpsd_port);
   ASSERT_TRUE(g.connected());
   ASSERT_TRUE(g.send("?WATCH={\"enable\":true,\"json\":true};\n"));
-  bool att = false;
-  for (int i = 0; i < 50 && !att; ++i) {
+  std::vector<nlohmann::json> atts;
+  for (int i = 0; i < 200 && atts.size() < 5; ++i) {
     auto j = g.readJson(10);
     ASSERT_TRUE(j) << log();
-    att = (*j)["class"] == "ATT";
-    if (att) {
-      EXPECT_TRUE((*j)["heading"].is_number());
-      EXPECT_TRUE((*j)["pitch"].is_number());
-      EXPECT_TRUE((*j)["roll"].is_number());
+    if ((*j)["class"] == "ATT") atts.push_back(*j);
+  }
+  ASSERT_EQ(atts.size(), 5u) << "ATT reports after ?WATCH";
+  LineClient q(port);
+  auto hist = q.request("{\"request\":\"history\",\"n\":1000}");
+  ASSERT_TRUE(hist && (*hist)["poses"].is_array()) << log();
+  size_t matched = 0;
+  for (const auto& a : atts) {
+    const std::string time = a["time"].get<std::string>();  // 2026-12-14T22:52:31.114Z
+    for (const auto& p : (*hist)["poses"]) {
+      const std::string utc = p["utc"].get<std::string>();  // 2026-12-14T22:52:31.114971Z
+      if (!p["valid"].get<bool>() || utc.size() < 23 || time.size() < 23 || utc.compare(0, 23, time, 0, 23) != 0) {
+        continue;
+      }
+      const auto& att = p["body"]["attitude_deg"];
+      // (heading is in [0, 360)°, yaw in (−180, 180]°: compared as angles)
+      const double dyaw = std::remainder(a["heading"].get<double>() - att["yaw"].get<double>(), 360.0);
+      EXPECT_NEAR(dyaw, 0.0, 5e-4 + 1e-9) << time;
+      EXPECT_NEAR(a["pitch"].get<double>(), att["pitch"].get<double>(), 5e-4 + 1e-9) << time;
+      EXPECT_NEAR(a["roll"].get<double>(), att["roll"].get<double>(), 5e-4 + 1e-9) << time;
+      ++matched;
+      break;
     }
   }
-  EXPECT_TRUE(att);
+  EXPECT_EQ(matched, atts.size()) << "ATT reports without a served pose of their time";
 
   // SIGTERM stops the script and its children: the ports close.
   ::kill(pid, SIGTERM);
