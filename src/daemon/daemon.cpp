@@ -108,6 +108,9 @@ struct DeviceRecord {
   nlohmann::json extra;  // device-specific counters (the camera's packets)
 };
 
+constexpr int kDeviceStopBudgetMs = 1000;
+DeviceInputs* g_devices_left_behind = nullptr;
+
 }  // namespace
 
 struct Daemon::Impl {
@@ -196,7 +199,10 @@ int Daemon::run() {
   sd_notify(0, ready.c_str());
   d.loop.run();
   sd_notify(0, "STOPPING=1");
-  if (d.devices) d.devices->stop();
+  // A service stops within 2 s of SIGTERM whatever its instruments do: device threads still inside a driver after
+  // kDeviceStopBudgetMs (a camera or station that no longer answers) are left behind, with their DeviceInputs kept
+  // for the rest of the process (a global, so that leak checkers see it reachable).
+  if (d.devices && !d.devices->stop(kDeviceStopBudgetMs)) g_devices_left_behind = d.devices.release();
   d.stop_camera = true;
   if (d.camera_thread.joinable()) d.camera_thread.join();
   log::notice(kLog, "stopped");

@@ -94,22 +94,64 @@ DeviceInputs::~DeviceInputs() { stop(); }
 
 Status DeviceInputs::start() {
   if (!event_.valid()) return makeError("devices: eventfd failed");
-  threads_.emplace_back(&DeviceInputs::stationThread, this);
-  threads_.emplace_back(&DeviceInputs::inclinometerThread, this);
-  threads_.emplace_back(&DeviceInputs::cameraThread, this);
+  spawn("total station", &DeviceInputs::stationThread);
+  spawn("inclinometer", &DeviceInputs::inclinometerThread);
+  spawn("camera", &DeviceInputs::cameraThread);
   return {};
 }
 
-void DeviceInputs::stop() {
+void DeviceInputs::spawn(const char* name, void (DeviceInputs::*body)()) {
+  size_t index;
   {
     std::lock_guard<std::mutex> lock(stop_mutex_);
-    stop_ = true;
+    index = ended_.size();
+    ended_.push_back(false);
+    thread_names_.push_back(name);
   }
+  threads_.emplace_back([this, body, index] {
+    (this->*body)();
+    std::lock_guard<std::mutex> lock(stop_mutex_);
+    ended_[index] = true;
+    stop_cv_.notify_all();  // under the lock: a waiting destructor cannot free the condition variable before
+  });
+}
+
+bool DeviceInputs::stop(int budget_ms) {
+  std::unique_lock<std::mutex> lock(stop_mutex_);
+  stop_ = true;
   stop_cv_.notify_all();
-  for (auto& t : threads_) {
-    if (t.joinable()) t.join();
+  auto all_ended = [this] {
+    for (bool e : ended_) {
+      if (!e) return false;
+    }
+    return true;
+  };
+  if (budget_ms < 0) {
+    stop_cv_.wait(lock, all_ended);
+  } else {
+    stop_cv_.wait_for(lock, std::chrono::milliseconds(budget_ms), all_ended);
   }
-  threads_.clear();
+  std::vector<bool> ended = ended_;
+  lock.unlock();
+  std::string left;
+  for (size_t i = 0; i < threads_.size(); ++i) {
+    if (!threads_[i].joinable()) continue;
+    if (ended[i]) {
+      threads_[i].join();
+      continue;
+    }
+    if (left.empty()) {
+      std::lock_guard<std::mutex> handover(handover_mutex_);
+      abandoned_ = true;
+    }
+    left += std::string(left.empty() ? "" : ", ") + thread_names_[i];
+    threads_[i].detach();
+  }
+  if (left.empty()) return true;
+  log::warning(kLog, "stopping without waiting for the " + left + " (still inside its driver after " +
+                         std::to_string(budget_ms) + " ms: a device that does not answer); its courtesy commands are "
+                         "skipped");
+  return false;
 }
 
 bool DeviceInputs::pause(int ms) {
@@ -124,6 +166,7 @@ void DeviceInputs::signal() {
 }
 
 void DeviceInputs::setHealth(Slot& slot, DeviceHealth health, std::uint32_t errors, const char* who) {
+  if (abandoned_) return;  // the service is exiting without this thread
   bool changed;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -377,7 +420,11 @@ void DeviceInputs::cameraThread() {
       camera_.report.reconnects = st.reconnects;
     }
     s.delivered_ns = monotonicNowNs();
-    frames_.push(s);
+    {
+      std::lock_guard<std::mutex> handover(handover_mutex_);
+      if (abandoned_) break;
+      frames_.push(s);
+    }
     setHealth(camera_, {DeviceState::kGood, 0, "streaming"}, errors, "camera");
   }
   if (source) (void)source->stop();

@@ -225,5 +225,55 @@ TEST_F(DevicesFault, CameraPacketLossNeverGivesWrongPoses) {
   EXPECT_TRUE(waitFor([&] { return allGood() && poseValid(); }, 30));
 }
 
+// SIGTERM → exit within 2 s whatever the instruments do (a service's stop must not wait on a device that no longer
+// answers: Aravis retries each GigE Vision control command 5 × 500 ms). The daemon's own budget for its device
+// threads is 1 s; 2 s is what the service promises (docs/daemon.md).
+class DevicesStop : public DevicesFault {
+ protected:
+  // SIGTERM to the daemon; the seconds until it has exited (its exit code checked).
+  double terminateTimed() {
+    const auto t0 = Clock::now();
+    ::kill(daemon_->pid(), SIGTERM);
+    EXPECT_TRUE(waitFor([&] { return daemon_->exited(); }, 20)) << daemon_->log();
+    const double s = since(t0);
+    EXPECT_EQ(daemon_->exitCode(), 0) << daemon_->log();
+    std::printf("SIGTERM to exit: %.3f s\n", s);
+    log_ = daemon_->log();
+    daemon_.reset();  // reaped: TearDown must not signal its pid again
+    return s;
+  }
+  std::string log_;
+};
+
+TEST_F(DevicesStop, SigtermExitsWithinTwoSecondsWithTheInstrumentsGone) {
+  // As scripts/demo stops on Ctrl-C: the virtual sensor first (ptys closed, the camera gone mid-stream), then the
+  // daemon at once, before it has even noticed that the camera is gone.
+  sim_->stop();
+  const double s = terminateTimed();
+  EXPECT_LT(s, 2.0);
+}
+
+TEST_F(DevicesStop, SigtermExitsWithinTwoSecondsWithTheInstrumentsSilent) {
+  // Connected but mute: the station and the inclinometer answer nothing (each request waits out its timeout), the
+  // camera has stopped answering.
+  control("station-silent");
+  control("inclinometer-silent");
+  control("camera-stop");
+  ASSERT_TRUE(waitFor([&] { return device("camera")["state"] != "good" && device("total_station")["state"] != "good"; },
+                      30))
+      << status().dump();
+  const double s = terminateTimed();
+  EXPECT_LT(s, 2.0);
+}
+
+TEST_F(DevicesStop, SigtermWithTheInstrumentsAliveStillStopsThemPolitely) {
+  // Everything answering: the courtesy commands (tracking off, acquisition stopped) are sent, and the daemon still
+  // leaves no thread behind (nothing about skipped courtesy commands in its log).
+  const double s = terminateTimed();
+  EXPECT_LT(s, 2.0);
+  EXPECT_EQ(log_.find("stopping without waiting"), std::string::npos) << log_;
+  EXPECT_NE(log_.find("stopped"), std::string::npos) << log_;
+}
+
 }  // namespace
 }  // namespace tsattitude::testing

@@ -18,7 +18,12 @@
 // Plausibility: a reading outside what the instrument can measure (Hz outside [0, 2π), V outside [0, π], a
 // slope distance outside [kMinSlopeDistanceM, kMaxSlopeDistanceM]; the inclinometer's rated range, checked by its driver) is
 // never handed on: the device's health becomes out_of_range with the value, and poses go stale.
-// Lifetime: start() … stop() (or destruction); stop() joins the threads (bounded by the drivers' timeouts).
+// Lifetime: start() … stop() (or destruction). stop(budget) asks every thread to end and waits at most the budget:
+// a driver blocked in a device that no longer answers (Aravis retries each GigE Vision control command 5 × 500 ms,
+// and stopping a camera takes several; a GeoCOM RPC waits its timeout) must not hold up a service's exit. Threads
+// still inside a driver then are left to finish on their own, without handing anything more over, and stop()
+// returns false: the object must then live as long as the process (Daemon keeps it), since those threads use it.
+// Without a budget (the destructor) stop() joins every thread, however long their drivers take.
 // Threading: drain() and the report accessors on the loop thread; everything else internal.
 #pragma once
 
@@ -63,7 +68,9 @@ class DeviceInputs {
   DeviceInputs& operator=(const DeviceInputs&) = delete;
 
   Status start();
-  void stop();
+  // True when every thread has ended (joined); false when some were still inside a driver call after budget_ms
+  // (they are named in the log and detached; see Lifetime). budget_ms < 0: wait for all, however long.
+  bool stop(int budget_ms = -1);
 
   // Readable while instrument samples wait; drain() hands each to its callback (oldest first) and re-arms it.
   int fd() const { return event_.get(); }
@@ -108,6 +115,8 @@ class DeviceInputs {
   void stationThread();
   void inclinometerThread();
   void cameraThread();
+  // Runs body on a new thread that marks itself ended (ended_[index]) when body returns.
+  void spawn(const char* name, void (DeviceInputs::*body)());
   void setHealth(Slot& slot, DeviceHealth health, std::uint32_t errors, const char* who);
   void signal();
   // Sleeps up to ms, returning early (false) when stopping.
@@ -126,6 +135,12 @@ class DeviceInputs {
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;
   std::vector<std::thread> threads_;
+  std::vector<const char*> thread_names_;
+  std::vector<bool> ended_;  // under stop_mutex_
+  // Set (under handover_mutex_) when stop() left threads behind: from then on they hand nothing to frames_ (which
+  // belongs to the caller and may be gone) and report no health.
+  std::mutex handover_mutex_;
+  std::atomic<bool> abandoned_{false};
 };
 
 }  // namespace tsattitude::daemon
