@@ -2,8 +2,9 @@
 # errors, so a typo cannot be silently ignored. Relative paths are relative to this file's folder.
 
 # The calibration result (tsattitude-calibration/1, docs/formats.md). SIGHUP re-reads it; a bad file keeps the
-# model in use and the reason goes to the log and to `status`.
-calibration: /etc/tsattitude/calibration.yaml
+# model in use and the reason goes to the log and to `status`. Beside this file: installed with the prefix /usr,
+# /etc/tsattitude/calibration.yaml, the file whose presence the systemd unit waits for (docs/packaging.md).
+calibration: calibration.yaml
 
 # Where the samples come from: "devices" (the instruments below) or "synthetic" (the built-in virtual sensor:
 # a known true pose moving slowly, for self-tests and benchmarks).

@@ -1,6 +1,7 @@
 // systemd integration as systemd sees it: tsattituded's notifications on a real NOTIFY_SOCKET (READY, STATUS,
 // WATCHDOG at half of WATCHDOG_USEC, STOPPING), the unit's exposure score by systemd-analyze, and what
-// `cmake --install` places.
+// `cmake --install` places under a prefix of its own (the prefixes /usr and /usr/local and the packages:
+// tests/package).
 #include <gtest/gtest.h>
 
 #include <poll.h>
@@ -62,7 +63,8 @@ TEST(SystemdTest, NotifiesReadyStatusWatchdogAndStopping) {
 }
 
 TEST(SystemdTest, UnitExposureScoreIsAtMostTwo) {
-  const std::string unit = std::string(TSATTITUDE_SOURCE_DIR) + "/config/tsattituded.service";
+  // The unit as configured (apps/tsattituded/CMakeLists.txt writes it from config/tsattituded.service.in).
+  const std::string unit = std::string(TSATTITUDE_BIN_DIR) + "/../config/tsattituded.service";
   const CommandResult r = runCommand("systemd-analyze security --offline=true --no-pager " + unit + " 2>&1");
   const std::string marker = "Overall exposure level for tsattituded.service: ";
   const size_t at = r.out.find(marker);
@@ -82,13 +84,20 @@ TEST(SystemdTest, InstallPlacesBinariesUnitAndExampleConfiguration) {
   const std::string build = std::string(TSATTITUDE_BIN_DIR) + "/..";
   const std::string prefix = tempDir();
   const CommandResult r =
-      runCommand("cmake --install " + build + " --prefix " + prefix + " --component daemon 2>&1");
+      runCommand("cmake --install " + build + " --prefix " + prefix + " --component sensor 2>&1");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   struct stat st;
-  for (const char* f : {"/bin/tsattituded", "/lib/systemd/system/tsattituded.service",
+  for (const char* f : {"/bin/tsattituded", "/bin/tsattitude", "/lib/systemd/system/tsattituded.service",
                         "/etc/tsattitude/tsattituded.yaml"}) {
     EXPECT_EQ(::stat((prefix + f).c_str(), &st), 0) << f;
   }
+  // The unit written for this prefix, not for /usr.
+  const std::string unit = readText(prefix + "/lib/systemd/system/tsattituded.service");
+  EXPECT_NE(unit.find("\nExecStart=" + prefix + "/bin/tsattituded --config " + prefix +
+                      "/etc/tsattitude/tsattituded.yaml\n"),
+            std::string::npos)
+      << unit;
+  EXPECT_NE(unit.find("\nReadOnlyPaths=" + prefix + "/etc/tsattitude\n"), std::string::npos) << unit;
   runCommand("rm -rf " + prefix);
 }
 
