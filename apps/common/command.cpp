@@ -1,5 +1,6 @@
 #include "command.h"
 
+#include <filesystem>
 #include <iostream>
 
 #include "tsattitude/base/log.h"
@@ -13,6 +14,7 @@ std::vector<CommandSetup>& commandRegistry() {
 
 int runCommands(const std::string& description, int argc, char** argv) {
   CLI::App app{description};
+  app.set_version_flag("--version", std::filesystem::path(argv[0]).filename().string() + " " TSATTITUDE_VERSION);
   app.require_subcommand(1);
   std::vector<std::pair<CLI::App*, std::function<int()>>> commands;
   for (auto& setup : commandRegistry()) {

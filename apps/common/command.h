@@ -21,6 +21,7 @@ struct CommandRegistrar {
 };
 
 // Builds every registered subcommand into a CLI11 app described by `description`, parses, runs the one chosen.
+// `--version` prints the program's name (argv[0]'s file name) and the project's version.
 int runCommands(const std::string& description, int argc, char** argv);
 
 }  // namespace tsattitude::cli

@@ -11,11 +11,15 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"tsattituded: real-time 6DOF from camera, inclinometer and total station, served over TCP"};
+  app.set_version_flag("--version", "tsattituded " TSATTITUDE_VERSION);
   std::string config_path;
   tsattitude::daemon::DaemonOptions options;
   bool check_only = false;
   bool debug = false;
-  app.add_option("--config", config_path, "configuration file (see config/tsattituded.yaml)")->required();
+  app.add_option("--config", config_path,
+                 "configuration file (the example: config/tsattituded.yaml; installed with the prefix /usr: "
+                 "/etc/tsattitude/tsattituded.yaml)")
+      ->required();
   app.add_option("--port-file", options.port_file,
                  "write the bound ports as JSON {\"protocol\":P,\"gpsd\":G} to this file once listening");
   app.add_flag("--check", check_only, "validate the configuration and calibration, then exit");
