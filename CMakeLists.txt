@@ -23,8 +23,9 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(TsattitudeWarnings)
 include(TsattitudeSanitizers)
-include(TsattitudeHelpers)
 include(GNUInstallDirs)
+include(TsattitudePackaging)
+include(TsattitudeHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
@@ -47,6 +48,8 @@ endforeach()
 
 add_subdirectory(tests)
 add_subdirectory(apps)
+# With TSATTITUDE_PACKAGE: the packages' documentation files and CPack (cmake/TsattitudePackaging.cmake).
+tsattitude_add_package_files()
 
 # What the tsan build preset builds: the tests marked THREADED (and the programs they run), not the whole project.
 if(TSATTITUDE_TSAN)

@@ -84,13 +84,15 @@ function(tsattitude_add_test name)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
-# tsattitude_add_program(<name> SOURCES … [DEPS …] COMPONENT <component>)
-#   An installed program: into BINDIR as part of the install component <component>, `sensor` (the sensor PC's
-#   programs) or `bench` (the calibration bench's).
+# tsattitude_add_program(<name> SOURCES … [DEPS …] COMPONENT <component> MAN <section>)
+#   An installed program: into BINDIR as part of the install component (and so the Debian package) <component>,
+#   `sensor` (package tsattitude) or `bench` (package tsattitude-bench), docs/packaging.md. With TSATTITUDE_PACKAGE
+#   its man page, generated from its own --help (and --version: tsattitude_cli's, or the daemon's own), is built and
+#   installed in section <section>.
 function(tsattitude_add_program name)
-  cmake_parse_arguments(ARG "" "COMPONENT" "SOURCES;DEPS" ${ARGN})
-  if(NOT ARG_COMPONENT)
-    message(FATAL_ERROR "tsattitude_add_program(${name}): COMPONENT is required")
+  cmake_parse_arguments(ARG "" "COMPONENT;MAN" "SOURCES;DEPS" ${ARGN})
+  if(NOT ARG_COMPONENT OR NOT ARG_MAN)
+    message(FATAL_ERROR "tsattitude_add_program(${name}): COMPONENT and MAN are required")
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -103,4 +105,7 @@ function(tsattitude_add_program name)
     set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
   endif()
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT ${ARG_COMPONENT})
+  if(TSATTITUDE_PACKAGE)
+    tsattitude_add_man_page(${name} ${ARG_MAN} ${ARG_COMPONENT})
+  endif()
 endfunction()

@@ -1,6 +1,6 @@
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 tsattitude_add_program(tsattitude SOURCES main.cpp daemon_client.cpp ${command_sources}
-  DEPS tsattitude_cli nlohmann_json::nlohmann_json COMPONENT sensor)
+  DEPS tsattitude_cli nlohmann_json::nlohmann_json COMPONENT sensor MAN 1)
 # Every module a subcommand may use; the daemon is reached only over TCP, the solver never.
 foreach(module model spot formats serial devices camera)
   if(TARGET tsattitude_${module})

@@ -1,6 +1,6 @@
 # tsattituded: the daemon. It links the daemon module (and what it needs), never the calibration solver.
 tsattitude_add_program(tsattituded SOURCES main.cpp DEPS tsattitude::daemon tsattitude::formats CLI11::CLI11
-  COMPONENT sensor)
+  COMPONENT sensor MAN 8)
 target_compile_definitions(tsattituded PRIVATE TSATTITUDE_VERSION="${PROJECT_VERSION}")
 
 # The systemd unit and the example configuration (component sensor). Their folders and the unit's paths depend

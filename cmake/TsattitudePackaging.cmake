@@ -1,0 +1,121 @@
+# The Debian packages (docs/packaging.md), built by CPack's DEB generator from this build tree: `tsattitude` (the
+# sensor PC: tsattituded, its unit and configuration, tsattitude) and `tsattitude-bench` (tsattitude-calibrate,
+# tsattitude-sim), their man pages generated from the programs' --help, and what Debian wants in
+# /usr/share/doc/<package>. Only with TSATTITUDE_PACKAGE (the release preset sets it): the sanitizer and fuzz
+# builds are not shipped. `scripts/package` builds the .debs and runs lintian; tests/package checks them.
+#
+# tsattitude_add_man_page(<program> <section> <component>)   (called by tsattitude_add_program)
+# tsattitude_add_package_files()                               (at the end of the top-level CMakeLists.txt)
+
+option(TSATTITUDE_PACKAGE "Man pages, the Debian packages (CPack DEB) and their test" OFF)
+set(TSATTITUDE_PACKAGE_MAINTAINER "tsattitude maintainers <maintainers@tsattitude.example.org>" CACHE STRING
+    "The Maintainer field of the Debian packages")
+
+# The two install components and the packages they become. The folder of each package's documentation.
+set(TSATTITUDE_COMPONENTS sensor bench)
+set(TSATTITUDE_PACKAGE_NAME_sensor tsattitude)
+set(TSATTITUDE_PACKAGE_NAME_bench tsattitude-bench)
+
+if(TSATTITUDE_PACKAGE)
+  find_program(HELP2MAN help2man)
+  find_program(GZIP gzip)
+  if(NOT HELP2MAN OR NOT GZIP)
+    message(FATAL_ERROR "TSATTITUDE_PACKAGE needs help2man and gzip (scripts/setup installs them)")
+  endif()
+endif()
+
+function(tsattitude_add_man_page program section component)
+  set(page ${CMAKE_BINARY_DIR}/man/${program}.${section}.gz)
+  add_custom_command(OUTPUT ${page}
+    COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:${program}> -DNAME=${program} -DSECTION=${section}
+            -DOUTPUT=${page} -DHELP2MAN=${HELP2MAN} -DGZIP=${GZIP}
+            -P ${CMAKE_SOURCE_DIR}/cmake/TsattitudeManPage.cmake
+    DEPENDS ${program} ${CMAKE_SOURCE_DIR}/cmake/TsattitudeManPage.cmake
+    COMMENT "Man page ${program}(${section}) from its --help" VERBATIM)
+  add_custom_target(${program}_man ALL DEPENDS ${page})
+  install(FILES ${page} DESTINATION ${CMAKE_INSTALL_MANDIR}/man${section} COMPONENT ${component})
+endfunction()
+
+# The documentation folder of each package, its copyright and changelog, the documents and examples it ships,
+# and CPack's settings. Called once every install rule is known.
+function(tsattitude_add_package_files)
+  if(NOT TSATTITUDE_PACKAGE)
+    return()
+  endif()
+  set(pkg ${CMAKE_SOURCE_DIR}/cmake/package)
+  # A native package's changelog (/usr/share/doc/<package>/changelog.gz): its newest entry must be this version.
+  file(STRINGS ${pkg}/changelog top LIMIT_COUNT 1)
+  if(NOT top MATCHES "^tsattitude \\(${PROJECT_VERSION}\\) ")
+    message(FATAL_ERROR "cmake/package/changelog: the newest entry is '${top}', the project is ${PROJECT_VERSION}: "
+                        "add an entry for ${PROJECT_VERSION}")
+  endif()
+  set(changelog_gz ${CMAKE_BINARY_DIR}/package/changelog.gz)
+  add_custom_command(OUTPUT ${changelog_gz}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/package
+    COMMAND ${GZIP} -9n -c ${pkg}/changelog > ${changelog_gz}
+    DEPENDS ${pkg}/changelog COMMENT "changelog.gz for the packages")
+  add_custom_target(tsattitude_package_changelog ALL DEPENDS ${changelog_gz})
+
+  set(docs_sensor docs/daemon.md docs/protocol.md docs/formats.md docs/devices.md)
+  set(examples_sensor config/tsattituded.yaml config/calibration-sim.yaml)
+  set(docs_bench docs/calibration.md docs/simulator.md docs/formats.md)
+  set(examples_bench config/bench-sim.yaml config/sensor-paper.yaml config/sim-devices.yaml)
+  foreach(component IN LISTS TSATTITUDE_COMPONENTS)
+    set(doc_dir ${CMAKE_INSTALL_DATAROOTDIR}/doc/${TSATTITUDE_PACKAGE_NAME_${component}})
+    install(FILES ${pkg}/copyright ${changelog_gz} DESTINATION ${doc_dir} COMPONENT ${component})
+    list(TRANSFORM docs_${component} PREPEND ${CMAKE_SOURCE_DIR}/)
+    list(TRANSFORM examples_${component} PREPEND ${CMAKE_SOURCE_DIR}/)
+    install(FILES ${docs_${component}} DESTINATION ${doc_dir} COMPONENT ${component})
+    install(FILES ${examples_${component}} DESTINATION ${doc_dir}/examples COMPONENT ${component})
+  endforeach()
+
+  # The maintainer scripts (what dh_installsystemd writes, cmake/package/*) and the conffile: the configuration
+  # where the package's prefix /usr puts it.
+  set(CMAKE_INSTALL_PREFIX /usr)
+  GNUInstallDirs_get_absolute_install_dir(package_sysconfdir CMAKE_INSTALL_SYSCONFDIR SYSCONFDIR)
+  file(WRITE ${CMAKE_BINARY_DIR}/package/conffiles "${package_sysconfdir}/tsattitude/tsattituded.yaml\n")
+  foreach(script postinst prerm postrm)
+    file(COPY ${pkg}/${script} DESTINATION ${CMAKE_BINARY_DIR}/package
+         FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+  endforeach()
+
+  set(CPACK_GENERATOR DEB)
+  set(CPACK_PACKAGE_NAME tsattitude)
+  set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+  set(CPACK_PACKAGE_CONTACT "${TSATTITUDE_PACKAGE_MAINTAINER}")
+  set(CPACK_DEBIAN_PACKAGE_SECTION science)
+  set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
+  set(CPACK_DEB_COMPONENT_INSTALL ON)
+  set(CPACK_COMPONENTS_ALL ${TSATTITUDE_COMPONENTS})
+  set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # <name>_<version>_<architecture>.deb
+  # dpkg-shlibdeps computes each package's Depends from the libraries its programs link.
+  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+  set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+  set(CPACK_STRIP_FILES ON)
+  # DESTDIR packaging with the prefix /usr: the install scripts see the prefix /usr (so /etc, /lib/systemd/system).
+  set(CPACK_SET_DESTDIR ON)
+  set(CPACK_INSTALL_PREFIX /usr)
+  set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+
+  set(CPACK_DEBIAN_SENSOR_PACKAGE_NAME tsattitude)
+  set(CPACK_COMPONENT_SENSOR_DESCRIPTION
+      "6DOF measuring with a total station and the TS-attitude sensor: daemon
+The sensor PC's part of tsattitude: tsattituded, which fuses the area camera's
+laser spot, the biaxial inclinometer and the total station's beam into the
+prism's position and the body's attitude and serves them over TCP (its own
+protocol and a gpsd-compatible port), with its systemd unit and configuration;
+and tsattitude, the tool to measure, find spots, probe the instruments and
+query the daemon.")
+  set(CPACK_DEBIAN_SENSOR_PACKAGE_CONTROL_EXTRA
+      "${CMAKE_BINARY_DIR}/package/conffiles;${CMAKE_BINARY_DIR}/package/postinst;${CMAKE_BINARY_DIR}/package/prerm;${CMAKE_BINARY_DIR}/package/postrm")
+  set(CPACK_DEBIAN_SENSOR_PACKAGE_SUGGESTS tsattitude-bench)
+
+  set(CPACK_DEBIAN_BENCH_PACKAGE_NAME tsattitude-bench)
+  set(CPACK_COMPONENT_BENCH_DESCRIPTION
+      "6DOF measuring with a total station and the TS-attitude sensor: bench
+The calibration bench's part of tsattitude: tsattitude-calibrate, which drives
+the rotary table through a plan, journals every pose and solves, verifies and
+reports the sensor's calibration; and tsattitude-sim, the virtual bench and
+instruments speaking their real protocols, for trying it all without hardware.")
+  include(CPack)
+endfunction()
