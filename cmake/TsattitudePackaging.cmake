@@ -106,8 +106,8 @@ prism's position and the body's attitude and serves them over TCP (its own
 protocol and a gpsd-compatible port), with its systemd unit and configuration;
 and tsattitude, the tool to measure, find spots, probe the instruments and
 query the daemon.")
-  set(CPACK_DEBIAN_SENSOR_PACKAGE_CONTROL_EXTRA
-      "${CMAKE_BINARY_DIR}/package/conffiles;${CMAKE_BINARY_DIR}/package/postinst;${CMAKE_BINARY_DIR}/package/prerm;${CMAKE_BINARY_DIR}/package/postrm")
+  set(CPACK_DEBIAN_SENSOR_PACKAGE_CONTROL_EXTRA conffiles postinst prerm postrm)
+  list(TRANSFORM CPACK_DEBIAN_SENSOR_PACKAGE_CONTROL_EXTRA PREPEND ${CMAKE_BINARY_DIR}/package/)
   set(CPACK_DEBIAN_SENSOR_PACKAGE_SUGGESTS tsattitude-bench)
 
   set(CPACK_DEBIAN_BENCH_PACKAGE_NAME tsattitude-bench)
