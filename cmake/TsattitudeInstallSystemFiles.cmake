@@ -30,7 +30,8 @@ function(tsattitude_install_system_files)
     set(unit_dir "${CMAKE_INSTALL_PREFIX}/lib/systemd/system")
   endif()
 
-  # One folder a destination: installs to other prefixes may run at the same time (the tests do).
+  # A folder of its own, removed once installed: installs to other destinations may run at the same time (the
+  # tests do).
   string(MD5 destination "$ENV{DESTDIR}|${CMAKE_INSTALL_PREFIX}|${unit_dir}")
   set(work "${TSATTITUDE_INSTALL_WORK_DIR}/${destination}")
   configure_file("${TSATTITUDE_INSTALL_SOURCE_DIR}/config/tsattituded.service.in" "${work}/tsattituded.service" @ONLY)
@@ -41,6 +42,7 @@ function(tsattitude_install_system_files)
   file(INSTALL DESTINATION "${TSATTITUDE_FULL_SYSCONFDIR}/tsattitude" TYPE FILE
        PERMISSIONS OWNER_READ OWNER_WRITE GROUP_READ WORLD_READ
        FILES "${TSATTITUDE_INSTALL_SOURCE_DIR}/config/tsattituded.yaml")
+  file(REMOVE_RECURSE "${work}")
   set(CMAKE_INSTALL_MANIFEST_FILES "${CMAKE_INSTALL_MANIFEST_FILES}" PARENT_SCOPE)
 endfunction()
 tsattitude_install_system_files()
