@@ -173,10 +173,11 @@ TEST(AravisSource, ExposureChangeTakesEffect) {
   ASSERT_TRUE(readback.ok());
   EXPECT_DOUBLE_EQ(*readback, 2500.0);
   const double signal_2500us = signalAt(2500.0);
-  // Signal 2e5 e⁻ at 10 ms and 5e4 e⁻ at 2.5 ms; shot noise √2e5 ≈ 450 e⁻ and the 17×17 window's background
-  // noise √(289·(50+25)) ≈ 150 e⁻: the ratio 0.25 is known to ±0.01 (≈ 3σ).
+  // Signal 2e5 e⁻ at 10 ms and 5e4 e⁻ at 2.5 ms, one frame each. σ of the 10 ms signal: shot noise 2e5 e⁻², the
+  // interior's background noise 225 · 75.1 and the border's background estimate 64 · (289/64)² · 75.1 e⁻² together
+  // ≈ 526 e⁻; the bound is 5σ (a Gaussian leaves it once in 1.7e6). The ratio 0.25 is known to ±0.01 (≈ 6σ).
   ASSERT_GT(signal_10ms, 0.0);
-  EXPECT_NEAR(signal_10ms, 2.0e5, 3 * 500.0);
+  EXPECT_NEAR(signal_10ms, 2.0e5, 5 * 526.0);
   EXPECT_NEAR(signal_2500us / signal_10ms, 0.25, 0.01);
 }
 
