@@ -2,6 +2,8 @@
 // tests test the solver, not a mismatch), the paper's noise when not, and the files tests/data has.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 
@@ -131,7 +133,9 @@ TEST(SimBench, WritesFilesTheParsersRead) {
   BenchConfig c;
   auto rec = simulateBench(c);
   ASSERT_TRUE(rec.ok());
-  const std::string dir = (std::filesystem::temp_directory_path() / "sim_bench_test_files").string();
+  // Unique to the process: other checkouts' and presets' runs of this test may run at the same time.
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("sim_bench_test_files-" + std::to_string(::getpid()))).string();
   std::filesystem::remove_all(dir);
   ASSERT_TRUE(writeBench(*rec, dir).ok());
   auto obs = formats::readObservations(dir + "/observations.csv");
