@@ -2,6 +2,8 @@
 // resumes with no pose lost and none taken twice, and a journal of another plan or configuration is refused.
 #include <gtest/gtest.h>
 
+#include <sys/prctl.h>
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -130,7 +132,6 @@ TEST(Journal, ATornLastLineIsDroppedAndThatPoseTakenAgain) {
 // A child appends rows as fast as it can; SIGKILL lands wherever it lands. Resuming must find a prefix of the poses
 // (each complete row exactly once), and continuing from there gives every pose exactly once.
 TEST(Journal, SigkillMidRunThenResumeLosesNoPoseAndRepeatsNone) {
-  constexpr int kPoses = 100000;  // more than the child can write before it is killed
   for (int trial = 0; trial < 3; ++trial) {
     const auto dir = tempDir();
     const auto path = (dir / "journal.csv").string();
@@ -138,13 +139,13 @@ TEST(Journal, SigkillMidRunThenResumeLosesNoPoseAndRepeatsNone) {
     const pid_t child = ::fork();
     ASSERT_GE(child, 0);
     if (child == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlives a test that failed before its kill
       auto j = Journal::create(path, kHeader);
       if (!j.ok()) ::_exit(2);
-      for (int p = 0; p < kPoses; ++p) {
+      for (int p = 0;; ++p) {  // until killed, however fast fsync is (tmpfs)
         if (!j->append(row(p)).ok()) ::_exit(3);
         if (p == 20) ::close(::open(progress.c_str(), O_CREAT | O_WRONLY | O_CLOEXEC, 0644));
       }
-      ::_exit(0);
     }
     // Wait (bounded, polling the file system) until the child has journalled at least 20 poses, then kill it.
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
@@ -156,7 +157,7 @@ TEST(Journal, SigkillMidRunThenResumeLosesNoPoseAndRepeatsNone) {
     ::kill(child, SIGKILL);
     int status = 0;
     ASSERT_EQ(::waitpid(child, &status, 0), child);
-    ASSERT_TRUE(WIFSIGNALED(status)) << "the child finished before it was killed";
+    ASSERT_TRUE(WIFSIGNALED(status)) << "the child ended by itself (status " << status << ")";
 
     auto j = Journal::resume(path, kHeader);
     ASSERT_TRUE(j.ok()) << j.message();
