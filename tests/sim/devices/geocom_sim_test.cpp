@@ -101,7 +101,7 @@ TEST_F(GeoComSimTest, HangUpMidStreamThenGoodAgainWithin2sWithoutRestart) {
     return m.ok() && ts->health().state == HealthState::kGood;
   }, 5000);
   ASSERT_TRUE(good_again) << ts->health().detail;
-  EXPECT_LT(monotonicNowNs() - t_down, 2'000'000'000) << "back within 2 s of the NotConnected report";
+  EXPECT_LT(monotonicNowNs() - t_down, testing::kBackWithinNs) << "back within 2 s of the NotConnected report";
   EXPECT_EQ(sim_.reconnects(), 1u);
 }
 

@@ -104,7 +104,7 @@ TEST_P(InclinometerSimTest, HangUpThenGoodAgainWithin2s) {
   }, 5000));
   MonoNs t_down = monotonicNowNs();
   ASSERT_TRUE(eventually([&] { return inc->read().ok(); }, 5000)) << inc->health().detail;
-  EXPECT_LT(monotonicNowNs() - t_down, 2'000'000'000);
+  EXPECT_LT(monotonicNowNs() - t_down, testing::kBackWithinNs);
 }
 
 TEST_P(InclinometerSimTest, SilenceIsATimeout) {

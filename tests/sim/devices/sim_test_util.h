@@ -12,6 +12,15 @@
 
 namespace tsattitude::testing {
 
+// How soon a driver is good again after its device came back from a 0.3 s hang-up: its reopen backoff (50 ms
+// doubling to 1 s) tries at most ≈ 0.4 s after the return, so 2 s leaves a 1.5 s margin for a loaded machine;
+// under the sanitizers (instrumented code, 2 parallel tests beside other builds) twice that.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+inline constexpr long long kBackWithinNs = 4'000'000'000;
+#else
+inline constexpr long long kBackWithinNs = 2'000'000'000;
+#endif
+
 class TempDir {
  public:
   TempDir() {

@@ -88,7 +88,7 @@ TEST_P(TableSimTest, HangUpThenGoodAgainWithin2s) {
   }, 5000));
   MonoNs t_down = monotonicNowNs();
   ASSERT_TRUE(eventually([&] { return t->readState().ok(); }, 5000)) << t->health().detail;
-  EXPECT_LT(monotonicNowNs() - t_down, 2'000'000'000);
+  EXPECT_LT(monotonicNowNs() - t_down, testing::kBackWithinNs);
 }
 
 TEST_P(TableSimTest, SilenceIsATimeout) {
