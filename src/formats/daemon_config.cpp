@@ -52,6 +52,10 @@ class Reader {
     return true;
   }
 
+  void failRaw(const std::string& message) {
+    if (!failed()) error_ = message;
+  }
+
   void number(const YAML::Node& map, const std::string& parent, const char* key, double* out,
               double min = -HUGE_VAL, double max = HUGE_VAL) {
     if (failed()) return;
@@ -157,6 +161,88 @@ void serialDevice(Reader& rd, const YAML::Node& n, const std::string& field, Ser
   rd.oneOf(n, field, "protocol", d->protocol, protocols);
 }
 
+void stationMap(Reader& rd, const YAML::Node& st, StationConfig* out) {
+  if (!rd.section(st, "station",
+                  {"north_m", "east_m", "height_m", "instrument_height_m", "hz_zero_azimuth_deg", "sigma", "sigma0",
+                   "control_points", "rejected", "created"})) {
+    return;
+  }
+  StationConfig& c = *out;
+  rd.number(st, "station", "north_m", &c.north_m);
+  rd.number(st, "station", "east_m", &c.east_m);
+  rd.number(st, "station", "height_m", &c.height_m);
+  rd.number(st, "station", "instrument_height_m", &c.instrument_height_m, -10, 10);
+  rd.number(st, "station", "hz_zero_azimuth_deg", &c.hz_zero_azimuth_deg, -360, 360);
+  const YAML::Node sg = st["sigma"];
+  if (rd.section(sg, "station.sigma", {"north_m", "east_m", "height_m", "hz_zero_azimuth_arcsec"})) {
+    StationSigmaConfig s;
+    rd.number(sg, "station.sigma", "north_m", &s.north_m, 0);
+    rd.number(sg, "station.sigma", "east_m", &s.east_m, 0);
+    rd.number(sg, "station.sigma", "height_m", &s.height_m, 0);
+    rd.number(sg, "station.sigma", "hz_zero_azimuth_arcsec", &s.hz_zero_azimuth_arcsec, 0);
+    c.sigma = s;
+  }
+  if (st["sigma0"].IsDefined() && !st["sigma0"].IsNull()) {
+    double s0 = 0;
+    rd.number(st, "station", "sigma0", &s0, 0);
+    c.sigma0 = s0;
+  }
+  rd.text(st, "station", "created", &c.created);
+  const YAML::Node cp = st["control_points"];
+  if (!rd.failed() && cp.IsDefined() && !cp.IsNull()) {
+    if (!cp.IsSequence()) return rd.fail(cp, "station.control_points", "expected a list");
+    for (std::size_t i = 0; i < cp.size() && !rd.failed(); ++i) {
+      const std::string field = "station.control_points[" + std::to_string(i) + "]";
+      const YAML::Node p = cp[i];
+      if (!rd.section(p, field, {"point", "north_m", "east_m", "height_m", "target_height_m"})) {
+        if (!rd.failed()) rd.fail(p, field, "expected a map");
+        return;
+      }
+      StationControlPointConfig point;
+      rd.text(p, field, "point", &point.point);
+      if (!rd.failed() && point.point.empty()) return rd.fail(p, field + ".point", "missing");
+      for (const char* key : {"north_m", "east_m", "height_m"}) {
+        if (!rd.failed() && (!p[key].IsDefined() || p[key].IsNull())) return rd.fail(p, field + "." + key, "missing");
+      }
+      rd.number(p, field, "north_m", &point.north_m);
+      rd.number(p, field, "east_m", &point.east_m);
+      rd.number(p, field, "height_m", &point.height_m);
+      rd.number(p, field, "target_height_m", &point.target_height_m, -10, 10);
+      c.control_points.push_back(point);
+    }
+  }
+  const YAML::Node rj = st["rejected"];
+  if (!rd.failed() && rj.IsDefined() && !rj.IsNull()) {
+    if (!rj.IsSequence()) return rd.fail(rj, "station.rejected", "expected a list of point names");
+    for (std::size_t i = 0; i < rj.size(); ++i) {
+      if (!rj[i].IsScalar() || rj[i].Scalar().empty()) {
+        return rd.fail(rj[i], "station.rejected[" + std::to_string(i) + "]", "expected a point name");
+      }
+      c.rejected.push_back(rj[i].Scalar());
+    }
+  }
+}
+
+// A YAML double-quoted scalar that reads back as exactly `s`: '"', '\\' and control bytes escaped.
+std::string quoted(const std::string& s) {
+  static const char* kHex = "0123456789abcdef";
+  std::string out = "\"";
+  for (char ch : s) {
+    const unsigned char u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (u < 0x20 || u == 0x7f) {
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
 }  // namespace
 
 namespace {
@@ -243,12 +329,18 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
   }
 
   const YAML::Node st = root["station"];
-  if (rd.section(st, "station", {"north_m", "east_m", "height_m", "instrument_height_m", "hz_zero_azimuth_deg"})) {
-    rd.number(st, "station", "north_m", &c.station.north_m);
-    rd.number(st, "station", "east_m", &c.station.east_m);
-    rd.number(st, "station", "height_m", &c.station.height_m);
-    rd.number(st, "station", "instrument_height_m", &c.station.instrument_height_m, -10, 10);
-    rd.number(st, "station", "hz_zero_azimuth_deg", &c.station.hz_zero_azimuth_deg, -360, 360);
+  if (!rd.failed() && st.IsDefined() && st.IsScalar() && !st.Scalar().empty()) {
+    // station: FILE — the block `tsattitude station solve --output` wrote.
+    const std::string file = resolve(base_dir, st.Scalar());
+    if (!readFile(file).ok()) {
+      rd.fail(st, "station", "cannot read the station file: " + readFile(file).message());
+    } else if (auto loaded = readStationFile(file); !loaded) {
+      rd.failRaw(loaded.message());
+    } else {
+      c.station = *loaded;
+    }
+  } else {
+    stationMap(rd, st, &c.station);
   }
 
   const YAML::Node ma = root["machine"];
@@ -306,6 +398,58 @@ Result<DaemonConfig> readDaemonConfig(const std::string& path) {
   const auto slash = path.rfind('/');
   const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
   return parseDaemonConfig(*text, path, dir);
+}
+
+Result<StationConfig> readStationFile(const std::string& path) {
+  auto text = readFile(path);
+  if (!text) return text.error();
+  auto loaded = loadYaml(*text, path);
+  if (!loaded) return loaded.error();
+  StationConfig station;
+  Reader rd(path);
+  try {
+    const YAML::Node root = *loaded;
+    if (!root.IsMap() || !root["station"].IsDefined() || !root["station"].IsMap()) {
+      rd.fail(root, "station", "missing (a station file holds a `station:` map)");
+    } else {
+      rd.section(root, "", {"station"});
+      stationMap(rd, root["station"], &station);
+    }
+  } catch (const std::exception& e) {
+    return makeError(path + ": cannot read: " + e.what());
+  }
+  if (rd.failed()) return makeError(rd.error());
+  station.file = path;
+  return station;
+}
+
+std::string formatStationBlock(const StationConfig& c) {
+  std::ostringstream s;
+  s << "station:\n";
+  s << "  north_m: " << formatDouble(c.north_m) << "\n";
+  s << "  east_m: " << formatDouble(c.east_m) << "\n";
+  s << "  height_m: " << formatDouble(c.height_m) << "\n";
+  s << "  instrument_height_m: " << formatDouble(c.instrument_height_m) << "\n";
+  s << "  hz_zero_azimuth_deg: " << formatDouble(c.hz_zero_azimuth_deg) << "\n";
+  if (c.sigma) {
+    s << "  sigma: {north_m: " << formatDouble(c.sigma->north_m) << ", east_m: " << formatDouble(c.sigma->east_m)
+      << ", height_m: " << formatDouble(c.sigma->height_m)
+      << ", hz_zero_azimuth_arcsec: " << formatDouble(c.sigma->hz_zero_azimuth_arcsec) << "}\n";
+  }
+  if (c.sigma0) s << "  sigma0: " << formatDouble(*c.sigma0) << "\n";
+  if (!c.created.empty()) s << "  created: " << quoted(c.created) << "\n";
+  if (!c.control_points.empty()) {
+    s << "  control_points:\n";
+    for (const auto& p : c.control_points) {
+      s << "    - {point: " << quoted(p.point) << ", north_m: " << formatDouble(p.north_m)
+        << ", east_m: " << formatDouble(p.east_m) << ", height_m: " << formatDouble(p.height_m)
+        << ", target_height_m: " << formatDouble(p.target_height_m) << "}\n";
+    }
+  }
+  s << "  rejected: [";
+  for (std::size_t i = 0; i < c.rejected.size(); ++i) s << (i ? ", " : "") << quoted(c.rejected[i]);
+  s << "]\n";
+  return s.str();
 }
 
 }  // namespace tsattitude::formats

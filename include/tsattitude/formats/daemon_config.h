@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "tsattitude/base/result.h"
 
@@ -48,10 +49,28 @@ struct NoiseConfig {
   double distance_sigma_ppm = 1.5;
 };
 
+// What `tsattitude station solve --output` adds to the block: the set-up's 1σ and the points it came from.
+struct StationSigmaConfig {
+  double north_m = 0, east_m = 0, height_m = 0, hz_zero_azimuth_arcsec = 0;
+};
+struct StationControlPointConfig {
+  std::string point;
+  double north_m = 0, east_m = 0, height_m = 0, target_height_m = 0;
+};
+
+// `station:` is either this map inline or the path of a YAML file holding a `station:` map (what
+// `tsattitude station solve --output` writes), relative to the configuration's folder.
 struct StationConfig {
   double north_m = 0, east_m = 0, height_m = 0;  // the station point's coordinates
   double instrument_height_m = 0;                // trunnion axis above the station point
   double hz_zero_azimuth_deg = 0;                // grid azimuth of the instrument's Hz = 0 direction
+  // Optional, from a resection:
+  std::optional<StationSigmaConfig> sigma;
+  std::optional<double> sigma0;
+  std::vector<StationControlPointConfig> control_points;  // the points the set-up was solved from
+  std::vector<std::string> rejected;                      // points that did not fit and were left out
+  std::string created;                                    // ISO 8601 UTC
+  std::string file;                                       // the file it came from when not inline
 };
 
 struct MachineConfig {
@@ -95,5 +114,12 @@ struct DaemonConfig {
 Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::string& source_name,
                                        const std::string& base_dir = ".");
 Result<DaemonConfig> readDaemonConfig(const std::string& path);
+
+// A file holding a `station:` map (and nothing else), as `tsattitude station solve --output` writes it.
+Result<StationConfig> readStationFile(const std::string& path);
+
+// The `station:` block as YAML text (a file of its own, or to paste into the configuration); reads back with
+// the daemon's reader. Numbers in shortest round-trip form, text double-quoted.
+std::string formatStationBlock(const StationConfig& station);
 
 }  // namespace tsattitude::formats
