@@ -12,7 +12,25 @@ total_station:          # GeoCOM over a pty
   distance_noise_m: 0.0006
   measurement_latency_ms: 20
   fine_adjust_latency_ms: 300
+  positioning_latency_ms: 400   # AUT_MakePositioning
   seed: 1
+# The instrument's true set-up among reference prisms (docs/simulator.md): AUT_MakePositioning turns the
+# telescope, AUT_FineAdjust aims at the prism nearest that direction. A tunnel: prisms behind and one ahead.
+# tests/sim/devices/station_measure_test.cpp measures them with `tsattitude station measure` and solves.
+station_setup:
+  north_m: 1000.0
+  east_m: 2000.0
+  height_m: 50.0
+  instrument_height_m: 0.0
+  hz_zero_azimuth_deg: 37.5
+  collimation_arcsec: 6.0       # face 1 reads Hz + c / sin V; two faces cancel it
+  index_arcsec: -4.0            # face 1 reads V + i
+  prisms:
+    - {name: R1, north_m: 968.6957, east_m: 1975.0994, height_m: 50.8000}
+    - {name: R2, north_m: 912.2376, east_m: 1918.1602, height_m: 49.5000}
+    - {name: R3, north_m: 937.0997, east_m: 1959.1521, height_m: 51.2000}
+    - {name: R4, north_m: 1022.9813, east_m: 2019.2836, height_m: 50.3000}
+    - {name: R5, north_m: 899.6304, east_m: 1888.5283, height_m: 49.0000}
 inclinometer:           # over a pty
   protocol: jewell-ascii        # or bcd68, or nivel (range then defaults to 3 mrad)
   format: sim                   # jewell-ascii only: sim or xdr

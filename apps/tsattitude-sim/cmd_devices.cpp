@@ -103,6 +103,7 @@ int runDevices(const DevicesArgs& a) {
     }
     config.total_station.measurement_latency_ms = scaledMs(config.total_station.measurement_latency_ms, k);
     config.total_station.fine_adjust_latency_ms = scaledMs(config.total_station.fine_adjust_latency_ms, k);
+    config.total_station.positioning_latency_ms = scaledMs(config.total_station.positioning_latency_ms, k);
     config.inclinometer.latency_ms = scaledMs(config.inclinometer.latency_ms, k);
     // Per-seed noise of each instrument, distinct streams.
     config.total_station.seed = std::uint32_t(a.seed * 3 + 1);

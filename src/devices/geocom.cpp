@@ -233,6 +233,13 @@ Status GeoComTotalStation::fineAdjust(double range_hz_rad, double range_v_rad) {
   return {};
 }
 
+Status GeoComTotalStation::makePositioning(double hz_rad, double v_rad) {
+  auto r = call(9027, encodeGeoComDouble(hz_rad) + "," + encodeGeoComDouble(v_rad) + ",0,0,0",
+                options_.positioning_timeout_ms);
+  if (!r) return r.error();
+  return {};
+}
+
 Status GeoComTotalStation::lockIn() {
   auto r = call(9013, "");
   if (!r) return r.error();

@@ -25,6 +25,8 @@ struct GeoComOptions {
   // 3 s: an angle or distance reply at 19200 baud arrives in < 0.2 s; AUT_FineAdjust has its own 5 s + margin.
   int timeout_ms = 3000;
   int fine_adjust_timeout_ms = 8000;  // the instrument's fixed 5 s search plus 3 s margin
+  // 15 s: a turn through 180° at ≈ 50°/s takes under 4 s; GeoComPy recommends 15 s for motorised calls.
+  int positioning_timeout_ms = 15000;
   int retries = 1;
   int wait_time_ms = 150;    // TMC_GetSimpleMea WaitTime (as the drone tracker uses)
   int incline_mode = 1;      // TMC_AUTO_INC, Leica's recommendation
@@ -55,6 +57,9 @@ class GeoComTotalStation final : public TotalStation {
   Status setUserLockState(bool on);
   Status setUserAtrState(bool on);
   Status fineAdjust(double range_hz_rad, double range_v_rad);
+  // AUT_MakePositioning: turns the telescope to (Hz, V) in the instrument's own readings; V > π is face 2.
+  // PosMode AUT_NORMAL, ATRMode AUT_POSITION (no search: fineAdjust() aims at the prism afterwards).
+  Status makePositioning(double hz_rad, double v_rad);
   Status lockIn();
   Status setEdmMode(int mode);
   Result<int> edmMode();

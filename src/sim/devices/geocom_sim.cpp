@@ -1,5 +1,6 @@
 #include "tsattitude/sim/devices/geocom_sim.h"
 
+#include <cmath>
 #include <random>
 
 #include "tsattitude/base/parse.h"
@@ -21,6 +22,56 @@ void GeoComSimulator::injectReturnCode(int rpc, int rc, int count, bool as_com) 
 
 void GeoComSimulator::loseLock() {
   lock_status_ = 0;
+}
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+double wrapPi(double a) {
+  a = std::remainder(a, 2 * kPi);
+  return a <= -kPi ? a + 2 * kPi : a;
+}
+double wrapTwoPi(double a) {
+  a = std::fmod(a, 2 * kPi);
+  return a < 0 ? a + 2 * kPi : a;
+}
+}  // namespace
+
+StationTruth GeoComSimulator::reference(size_t k) const {
+  const SimStationSetup& st = config_.setup;
+  const SimReferencePrism& p = st.prisms[k];
+  const double dn = p.north_m - st.north_m, de = p.east_m - st.east_m;
+  const double dh = p.height_m - (st.height_m + st.instrument_height_m);
+  const double s = std::hypot(dn, de);
+  StationTruth t;
+  t.hz_rad = wrapTwoPi(std::atan2(de, dn) - st.hz_zero_azimuth_deg * kPi / 180);
+  t.v_rad = std::atan2(s, dh);
+  t.slope_distance_m = std::hypot(s, dh);
+  t.prism_visible = true;
+  return t;
+}
+
+StationTruth GeoComSimulator::aimed(const TableAngles& table, MonoNs now) const {
+  const int target = target_;
+  if (target == -1) return world_.station(table, now);
+  if (target >= 0) return reference(size_t(target));
+  return StationTruth{aim_hz_rad_, aim_v_rad_, 0, false};
+}
+
+bool GeoComSimulator::fineAdjustTo(double range_hz_rad, double range_v_rad, const TableAngles& table, MonoNs now) {
+  int best = -2;
+  double best_off = HUGE_VAL;
+  auto consider = [&](int k, const StationTruth& t) {
+    if (!t.prism_visible) return;
+    const double dhz = wrapPi(t.hz_rad - aim_hz_rad_), dv = t.v_rad - aim_v_rad_;
+    if (std::fabs(dhz) > range_hz_rad || std::fabs(dv) > range_v_rad) return;
+    const double off = std::hypot(dhz * std::sin(t.v_rad), dv);
+    if (off < best_off) best_off = off, best = k;
+  };
+  consider(-1, world_.station(table, now));
+  for (size_t k = 0; k < config_.setup.prisms.size(); ++k) consider(int(k), reference(k));
+  if (best == -2) return false;
+  target_ = best;
+  return true;
 }
 
 void GeoComSimulator::onBytes(const std::uint8_t* data, std::size_t n, MonoNs now) {
@@ -76,9 +127,20 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
   constexpr int kIvParam = 2;
 
   TableAngles table = table_.angles(now);
-  StationTruth truth = world_.station(table, now);
-  auto hz = [&] { return encodeGeoComDouble(truth.hz_rad + config_.angle_noise_rad * noise(now)); };
-  auto v = [&] { return encodeGeoComDouble(truth.v_rad + config_.angle_noise_rad * noise(now)); };
+  StationTruth truth = aimed(table, now);
+  // The readings in the current face with the instrument's collimation and index error (docs/simulator.md).
+  const double arcsec = kPi / 180 / 3600;
+  const double c = config_.setup.collimation_arcsec * arcsec / std::sin(truth.v_rad);
+  const double i = config_.setup.index_arcsec * arcsec;
+  const bool face2 = face_ == 2;
+  const bool wrap = face2 || target_ >= 0;
+  auto hz = [&] {
+    const double read = (face2 ? truth.hz_rad + kPi - c : truth.hz_rad + c) + config_.angle_noise_rad * noise(now);
+    return encodeGeoComDouble(wrap ? wrapTwoPi(read) : read);
+  };
+  auto v = [&] {
+    return encodeGeoComDouble((face2 ? 2 * kPi - truth.v_rad : truth.v_rad) + i + config_.angle_noise_rad * noise(now));
+  };
 
   switch (rpc) {
     case 0: send(0, {}); return;
@@ -129,7 +191,7 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
       if (!argCount(1)) return send(kIvParam, {});
       long ms = static_cast<long>((now - boot_ns_) / 1'000'000);
       return send(0, {hz(), v(), encodeGeoComDouble(config_.angle_noise_rad), std::to_string(ms), "0", "0",
-                      encodeGeoComDouble(config_.angle_noise_rad), std::to_string(ms), "0"},
+                      encodeGeoComDouble(config_.angle_noise_rad), std::to_string(ms), face_ == 2 ? "1" : "0"},
                   config_.measurement_latency_ms);
     }
     case 2108:
@@ -146,6 +208,16 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
     }
     case 9037: {
       if (!argCount(3)) return send(kIvParam, {});
+      if (positioned_) {
+        auto range_hz = devices::decodeGeoComDouble(args[0]), range_v = devices::decodeGeoComDouble(args[1]);
+        if (!range_hz || !range_v) return send(kIvParam, {});
+        if (target_ == -2 && !fineAdjustTo(std::fabs(*range_hz), std::fabs(*range_v), table, now)) {
+          fine_adjusted_ = false;
+          return send(8710, {}, config_.fine_adjust_latency_ms);
+        }
+        fine_adjusted_ = true;
+        return send(0, {}, config_.fine_adjust_latency_ms);
+      }
       if (!truth.prism_visible) {
         fine_adjusted_ = false;
         return send(8710, {}, config_.fine_adjust_latency_ms);
@@ -153,6 +225,21 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
       fine_adjusted_ = true;
       return send(0, {}, config_.fine_adjust_latency_ms);
     }
+    case 9027: {
+      if (!argCount(5)) return send(kIvParam, {});
+      auto to_hz = devices::decodeGeoComDouble(args[0]), to_v = devices::decodeGeoComDouble(args[1]);
+      if (!to_hz || !to_v || !std::isfinite(*to_hz) || !(*to_v > 0 && *to_v < 2 * kPi)) return send(kIvParam, {});
+      face_ = *to_v > kPi ? 2 : 1;
+      aim_hz_rad_ = wrapTwoPi(face_ == 2 ? *to_hz - kPi : *to_hz);
+      aim_v_rad_ = face_ == 2 ? 2 * kPi - *to_v : *to_v;
+      target_ = -2;
+      positioned_ = true;
+      fine_adjusted_ = false;
+      distance_valid_ = false;
+      lock_status_ = 0;
+      return send(0, {}, config_.positioning_latency_ms);
+    }
+    case 2026: send(0, {face_ == 2 ? "1" : "0"}); return;
     case 9013: {
       if (!argCount(0)) return send(kIvParam, {});
       if (!lock_on_ || !fine_adjusted_) return send(8714, {});

@@ -6,6 +6,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -53,7 +54,7 @@ Result<DeviceSimConfig> loadDeviceSimConfig(const std::string& path) {
   }
   std::string error;
   if (!root.IsMap()) return makeError(path + ": expected a mapping at the top");
-  checkKeys(root, "", {"link_dir", "world", "total_station", "inclinometer", "table"}, &error);
+  checkKeys(root, "", {"link_dir", "world", "total_station", "inclinometer", "table", "station_setup"}, &error);
   get(root, "", "link_dir", &c.link_dir, &error);
   const YAML::Node w = root["world"];
   checkKeys(w, "world", {"prism_distance_m", "hz_rad", "v_rad", "temperature_c"}, &error);
@@ -66,7 +67,7 @@ Result<DeviceSimConfig> loadDeviceSimConfig(const std::string& path) {
   const YAML::Node ts = root["total_station"];
   checkKeys(ts, "total_station",
             {"instrument_name", "serial_number", "angle_noise_rad", "distance_noise_m", "measurement_latency_ms",
-             "fine_adjust_latency_ms", "seed"},
+             "fine_adjust_latency_ms", "positioning_latency_ms", "seed"},
             &error);
   if (ts) {
     get(ts, "total_station", "instrument_name", &c.total_station.instrument_name, &error);
@@ -75,7 +76,40 @@ Result<DeviceSimConfig> loadDeviceSimConfig(const std::string& path) {
     get(ts, "total_station", "distance_noise_m", &c.total_station.distance_noise_m, &error);
     get(ts, "total_station", "measurement_latency_ms", &c.total_station.measurement_latency_ms, &error);
     get(ts, "total_station", "fine_adjust_latency_ms", &c.total_station.fine_adjust_latency_ms, &error);
+    get(ts, "total_station", "positioning_latency_ms", &c.total_station.positioning_latency_ms, &error);
     get(ts, "total_station", "seed", &c.total_station.seed, &error);
+  }
+  // The instrument's true set-up among reference prisms (docs/simulator.md).
+  const YAML::Node su = root["station_setup"];
+  checkKeys(su, "station_setup",
+            {"north_m", "east_m", "height_m", "instrument_height_m", "hz_zero_azimuth_deg", "collimation_arcsec",
+             "index_arcsec", "prisms"},
+            &error);
+  if (su && error.empty()) {
+    SimStationSetup& st = c.total_station.setup;
+    get(su, "station_setup", "north_m", &st.north_m, &error);
+    get(su, "station_setup", "east_m", &st.east_m, &error);
+    get(su, "station_setup", "height_m", &st.height_m, &error);
+    get(su, "station_setup", "instrument_height_m", &st.instrument_height_m, &error);
+    get(su, "station_setup", "hz_zero_azimuth_deg", &st.hz_zero_azimuth_deg, &error);
+    get(su, "station_setup", "collimation_arcsec", &st.collimation_arcsec, &error);
+    get(su, "station_setup", "index_arcsec", &st.index_arcsec, &error);
+    const YAML::Node prisms = su["prisms"];
+    if (error.empty() && prisms && !prisms.IsSequence()) error = "station_setup.prisms: expected a list";
+    for (std::size_t k = 0; error.empty() && prisms && k < prisms.size(); ++k) {
+      const std::string section = "station_setup.prisms[" + std::to_string(k) + "]";
+      checkKeys(prisms[k], section, {"name", "north_m", "east_m", "height_m"}, &error);
+      SimReferencePrism p;
+      get(prisms[k], section, "name", &p.name, &error);
+      get(prisms[k], section, "north_m", &p.north_m, &error);
+      get(prisms[k], section, "east_m", &p.east_m, &error);
+      get(prisms[k], section, "height_m", &p.height_m, &error);
+      if (error.empty() && p.name.empty()) error = section + ".name: missing";
+      if (error.empty() && std::hypot(p.north_m - st.north_m, p.east_m - st.east_m) < 0.1) {
+        error = section + ": less than 0.1 m from the station";
+      }
+      st.prisms.push_back(p);
+    }
   }
   const YAML::Node inc = root["inclinometer"];
   checkKeys(inc, "inclinometer",
@@ -181,6 +215,11 @@ std::string SimulatedInstruments::describeJson() const {
                                : config_.inclinometer.protocol == InclinometerSimProtocol::kNivel ? "nivel"
                                                                                                    : "jewell-ascii";
   j["table"] = table_->address();
+  if (!config_.total_station.setup.prisms.empty()) {
+    nlohmann::json prisms = nlohmann::json::array();
+    for (const auto& p : config_.total_station.setup.prisms) prisms.push_back(p.name);
+    j["reference_prisms"] = prisms;
+  }
   return j.dump();
 }
 

@@ -7,6 +7,13 @@
 // %R1P,3080,0:0 (GRC_COM_CANT_DECODE_REQ); an unknown RPC gets RC_COM 3081; AUT_LockIn without LOCK mode or
 // without a successful FineAdjust gets GRC_AUT_NOT_ENABLED (8714); with the lock lost, GetSimpleMea answers 1285
 // (angles only, distance 0).
+// Reference prisms (docs/simulator.md): with `setup` configured, the instrument stands at a true station point
+// with a true orientation among prisms at known grid coordinates. AUT_MakePositioning (9027) turns the telescope
+// to a direction (V > π: face 2) and leaves it aimed at no prism; AUT_FineAdjust (9037) then aims at the prism
+// (a reference prism, or the sensor's prism of the InstrumentWorld) nearest that direction within its search
+// ranges, or answers GRC_AUT_NO_TARGET; the readings are then those of that prism. Until the first positioning
+// the telescope is on the sensor's prism, as before. Every reading carries the instrument's collimation c and
+// index error i: face 1 reads Hz + c / sin V and V + i, face 2 Hz + 180° − c / sin V and 360° − V + i.
 // Faults (any thread): silence, garble, hang-up (SimulatorBase); injectReturnCode; loseLock.
 #pragma once
 
@@ -15,6 +22,7 @@
 #include <mutex>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "tsattitude/serial/splitters.h"
 #include "tsattitude/sim/devices/keyed_noise.h"
@@ -22,6 +30,20 @@
 #include "tsattitude/sim/devices/world.h"
 
 namespace tsattitude::sim {
+
+struct SimReferencePrism {
+  std::string name;
+  double north_m = 0, east_m = 0, height_m = 0;  // the prism centre's grid coordinates
+};
+
+// The instrument's true set-up in the site's grid and the reference prisms around it.
+struct SimStationSetup {
+  double north_m = 0, east_m = 0, height_m = 0;  // the station point
+  double instrument_height_m = 0;
+  double hz_zero_azimuth_deg = 0;
+  double collimation_arcsec = 0, index_arcsec = 0;
+  std::vector<SimReferencePrism> prisms;
+};
 
 struct GeoComSimConfig {
   std::string instrument_name = "TS15 R400 (tsattitude-sim)";
@@ -34,6 +56,8 @@ struct GeoComSimConfig {
   // true: the noise is a function of (seed, the table's demanded angles, the draw's index since the last demand)
   // (sim/devices/keyed_noise.h), so the same pose read the same way gives the same numbers (the virtual bench).
   bool pose_keyed_noise = false;
+  int positioning_latency_ms = 400;  // AUT_MakePositioning's turn, whatever its size
+  SimStationSetup setup;
 };
 
 class GeoComSimulator final : public SimulatorBase {
@@ -48,6 +72,8 @@ class GeoComSimulator final : public SimulatorBase {
   int lockStatus() const { return lock_status_; }
   bool lockMode() const { return lock_on_; }
   int edmMode() const { return edm_mode_; }
+  // Which prism the telescope is on: -1 the sensor's, k ≥ 0 setup.prisms[k], -2 none (after a positioning).
+  int target() const { return target_; }
 
  protected:
   void onBytes(const std::uint8_t* data, std::size_t n, MonoNs now) override;
@@ -55,6 +81,11 @@ class GeoComSimulator final : public SimulatorBase {
 
  private:
   void handleLine(std::string_view line, MonoNs now);
+  // The true face-1 direction and distance of the prism the telescope is on (or of its aim, when on none).
+  StationTruth aimed(const TableAngles& table, MonoNs now) const;
+  StationTruth reference(size_t k) const;
+  // Searches the prisms within the ranges around the aim; sets target_ and the aim to the one found.
+  bool fineAdjustTo(double range_hz_rad, double range_v_rad, const TableAngles& table, MonoNs now);
 
   GeoComSimConfig config_;
   const InstrumentWorld& world_;
@@ -65,6 +96,10 @@ class GeoComSimulator final : public SimulatorBase {
   std::atomic<bool> atr_on_{false}, lock_on_{false};
   std::atomic<int> edm_mode_{2}, lock_status_{0};
   bool fine_adjusted_ = false;
+  std::atomic<int> target_{-1};
+  int face_ = 1;
+  bool positioned_ = false;  // AUT_MakePositioning was used: AUT_FineAdjust searches the prisms
+  double aim_hz_rad_ = 0, aim_v_rad_ = 0;  // face-1 direction of the telescope when on no prism
   bool distance_valid_ = false;
 
   std::mutex inject_mutex_;
