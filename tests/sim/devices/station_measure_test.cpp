@@ -1,0 +1,192 @@
+// The simulator's reference prisms (GeoComSimulator with a station_setup) through the real GeoCOM driver, and
+// `tsattitude station measure` then `tsattitude station solve` against it end to end: the set-up found is
+// within 3σ of the simulator's true station, and the collimation and index error it reports are the simulator's.
+// The simulator's noise is seeded and the command's requests are always the same, so each run sees the same
+// numbers; nothing here waits on time except for replies.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "sim_test_util.h"
+#include "tsattitude/base/file.h"
+#include "tsattitude/devices/geocom.h"
+#include "tsattitude/formats/daemon_config.h"
+#include "tsattitude/model/resection.h"
+#include "tsattitude/serial/serial_port.h"
+#include "tsattitude/sim/devices/instruments.h"
+
+namespace tsattitude::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kArcsec = kPi / 180 / 3600;
+
+DeviceSimConfig exampleConfig() {
+  auto c = loadDeviceSimConfig(TSATTITUDE_SOURCE_DIR "/config/sim-devices.yaml");
+  EXPECT_TRUE(c.ok()) << c.message();
+  DeviceSimConfig config = c.ok() ? *c : DeviceSimConfig{};
+  config.total_station.positioning_latency_ms = 40;  // the turns need not take real time here
+  config.total_station.fine_adjust_latency_ms = 30;
+  return config;
+}
+
+Eigen::Vector4d trueStation(const SimStationSetup& s) {
+  return {s.north_m, s.east_m, s.height_m, s.hz_zero_azimuth_deg * kPi / 180};
+}
+
+model::ControlPoint controlPoint(const SimReferencePrism& p) { return {p.north_m, p.east_m, p.height_m, 0.0}; }
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;
+};
+
+RunResult run(const std::string& command) {
+  RunResult r;
+  FILE* p = ::popen(command.c_str(), "r");
+  if (!p) return r;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) r.output += buf;
+  const int status = ::pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(ReferencePrisms, PositioningAndFineAdjustAimAtThePrismInViewInEitherFace) {
+  const DeviceSimConfig config = exampleConfig();
+  const SimStationSetup& setup = config.total_station.setup;
+  ASSERT_EQ(setup.prisms.size(), 5u);
+  SimulatedInstruments instruments(config);
+  ASSERT_TRUE(instruments.start().ok());
+  devices::GeoComTotalStation ts(
+      std::make_unique<serial::SerialPort>(instruments.totalStation().address(), serial::SerialSettings{}), {});
+  EXPECT_EQ(instruments.totalStation().target(), -1);  // on the sensor's prism until positioned
+
+  const size_t k = 3;  // R4, ahead
+  const auto truth = model::predictObservation(trueStation(setup), setup.instrument_height_m, controlPoint(setup.prisms[k]));
+  const double hz = std::fmod(truth.hz_v_d[0] + 2 * kPi, 2 * kPi), v = truth.hz_v_d[1], d = truth.hz_v_d[2];
+  const double c = setup.collimation_arcsec * kArcsec / std::sin(v), i = setup.index_arcsec * kArcsec;
+  // Aimed 0.5° off: AUT_FineAdjust finds the prism within its range.
+  ASSERT_TRUE(ts.makePositioning(hz + 0.009, v - 0.004).ok());
+  EXPECT_EQ(instruments.totalStation().target(), -2);
+  ASSERT_TRUE(ts.fineAdjust(0.02, 0.02).ok());
+  EXPECT_EQ(instruments.totalStation().target(), int(k));
+  ASSERT_TRUE(ts.doMeasure(1, 1).ok());
+  auto face1 = ts.measure();
+  ASSERT_TRUE(face1.ok()) << face1.message();
+  ASSERT_TRUE(face1->distance_valid);
+  const double noise = 6 * config.total_station.angle_noise_rad;  // 6σ: never by chance
+  EXPECT_NEAR(face1->hz_rad, hz + c, noise);
+  EXPECT_NEAR(face1->v_rad, v + i, noise);
+  EXPECT_NEAR(face1->slope_distance_m, d, 6 * config.total_station.distance_noise_m);
+  // Face 2: positioned at Hz + 180°, 360° − V.
+  ASSERT_TRUE(ts.makePositioning(std::fmod(hz + kPi, 2 * kPi), 2 * kPi - v).ok());
+  ASSERT_TRUE(ts.fineAdjust(0.02, 0.02).ok());
+  ASSERT_TRUE(ts.doMeasure(1, 1).ok());
+  auto face2 = ts.measure();
+  ASSERT_TRUE(face2.ok()) << face2.message();
+  EXPECT_NEAR(face2->hz_rad, std::fmod(hz + kPi, 2 * kPi) - c, noise);
+  EXPECT_NEAR(face2->v_rad, 2 * kPi - v + i, noise);
+  // Nothing within the range: GRC_AUT_NO_TARGET, and no distance.
+  ASSERT_TRUE(ts.makePositioning(std::fmod(hz + 1.0, 2 * kPi), 1.2).ok());
+  auto none = ts.fineAdjust(0.02, 0.02);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.message().find("8710"), std::string::npos) << none.message();
+  // Back towards the sensor's prism (DefaultWorld: Hz 0.5 rad, V π/2): on it again.
+  ASSERT_TRUE(ts.makePositioning(0.5 + 0.005, kPi / 2 + 0.003).ok());
+  ASSERT_TRUE(ts.fineAdjust(0.02, 0.02).ok());
+  EXPECT_EQ(instruments.totalStation().target(), -1);
+  auto sensor = ts.measureAngles();
+  ASSERT_TRUE(sensor.ok());
+  EXPECT_NEAR(sensor->hz_rad, 0.5 + setup.collimation_arcsec * kArcsec, noise);
+}
+
+TEST(StationMeasure, MeasureThenSolveFindsTheSimulatorsTrueStation) {
+  const DeviceSimConfig config = exampleConfig();
+  const SimStationSetup& setup = config.total_station.setup;
+  SimulatedInstruments instruments(config);
+  ASSERT_TRUE(instruments.start().ok());
+  testing::TempDir dir;
+  std::string control = "point,north_m,east_m,height_m,target_height_m\n";
+  for (const auto& p : setup.prisms) {
+    control += p.name + "," + std::to_string(p.north_m) + "," + std::to_string(p.east_m) + "," +
+               std::to_string(p.height_m) + ",0\n";
+  }
+  ASSERT_TRUE(writeFileAtomically(dir.path() + "/control.csv", control).ok());
+  // An approximate set-up, off by 0.2 m and 0.2°, as a first guess from the site plan would be.
+  formats::StationConfig approx;
+  approx.north_m = setup.north_m + 0.2;
+  approx.east_m = setup.east_m - 0.1;
+  approx.height_m = setup.height_m + 0.05;
+  approx.hz_zero_azimuth_deg = setup.hz_zero_azimuth_deg + 0.2;
+  ASSERT_TRUE(writeFileAtomically(dir.path() + "/approx.yaml", formats::formatStationBlock(approx)).ok());
+  const std::string bin = TSATTITUDE_BIN_DIR "/tsattitude";
+  const RunResult measured =
+      run(bin + " station measure --port " + instruments.totalStation().address() + " --control " + dir.path() +
+          "/control.csv --station " + dir.path() + "/approx.yaml --faces 2 --output " + dir.path() + "/obs.csv 2>&1");
+  ASSERT_EQ(measured.exit_code, 0) << measured.output;
+  EXPECT_EQ(instruments.totalStation().target(), -1) << "back on the sensor's prism";
+  auto obs = readFile(dir.path() + "/obs.csv");
+  ASSERT_TRUE(obs.ok());
+  const RunResult solved = run(bin + " station solve --control " + dir.path() + "/control.csv --observations " +
+                               dir.path() + "/obs.csv --json --output " + dir.path() + "/station.yaml");
+  ASSERT_EQ(solved.exit_code, 0) << solved.output << *obs;
+  const auto j = nlohmann::json::parse(solved.output);
+  const double got[4] = {j["north_m"].get<double>(), j["east_m"].get<double>(), j["height_m"].get<double>(),
+                         j["hz_zero_azimuth_deg"].get<double>()};
+  const double sigma[4] = {j["sigma"]["north_m"].get<double>(), j["sigma"]["east_m"].get<double>(),
+                           j["sigma"]["height_m"].get<double>(),
+                           j["sigma"]["hz_zero_azimuth_arcsec"].get<double>() / 3600};
+  const double want[4] = {setup.north_m, setup.east_m, setup.height_m, setup.hz_zero_azimuth_deg};
+  const char* names[4] = {"north", "east", "height", "azimuth"};
+  for (int k = 0; k < 4; ++k) {
+    std::printf("%-8s %.3f sigma from the truth\n", names[k], std::fabs(got[k] - want[k]) / sigma[k]);
+    EXPECT_LT(std::fabs(got[k] - want[k]), 3 * sigma[k]) << names[k] << "\n" << solved.output;
+  }
+  EXPECT_TRUE(j["rejected"].empty()) << solved.output;
+  EXPECT_EQ(j["residuals"].size(), 5u);
+  EXPECT_NEAR(j["collimation_arcsec"].get<double>(), setup.collimation_arcsec,
+              3 * j["sigma_collimation_arcsec"].get<double>() / std::sin(1.5));
+  EXPECT_NEAR(j["index_arcsec"].get<double>(), setup.index_arcsec, 3 * j["sigma_index_arcsec"].get<double>());
+  std::printf("sigma0 %.3f, collimation %.2f\", index %.2f\"\n", j["sigma0"].get<double>(),
+              j["collimation_arcsec"].get<double>(), j["index_arcsec"].get<double>());
+  // What the daemon loads.
+  auto station = formats::readStationFile(dir.path() + "/station.yaml");
+  ASSERT_TRUE(station.ok()) << station.message();
+  EXPECT_EQ(station->north_m, got[0]);
+  EXPECT_EQ(station->control_points.size(), 5u);
+}
+
+TEST(StationMeasure, APrismATRCannotFindIsSkippedAndNamed) {
+  DeviceSimConfig config = exampleConfig();
+  config.total_station.setup.prisms.erase(config.total_station.setup.prisms.begin() + 1);  // R2 gone from the wall
+  SimulatedInstruments instruments(config);
+  ASSERT_TRUE(instruments.start().ok());
+  testing::TempDir dir;
+  const auto& setup = config.total_station.setup;
+  std::string control = "point,north_m,east_m,height_m,target_height_m\n";
+  control += "R1," + std::to_string(setup.prisms[0].north_m) + "," + std::to_string(setup.prisms[0].east_m) + "," +
+             std::to_string(setup.prisms[0].height_m) + ",0\n";
+  control += "R2,912.2376,1918.1602,49.5,0\n";
+  ASSERT_TRUE(writeFileAtomically(dir.path() + "/control.csv", control).ok());
+  formats::StationConfig approx;
+  approx.north_m = setup.north_m;
+  approx.east_m = setup.east_m;
+  approx.height_m = setup.height_m;
+  approx.hz_zero_azimuth_deg = setup.hz_zero_azimuth_deg;
+  ASSERT_TRUE(writeFileAtomically(dir.path() + "/approx.yaml", formats::formatStationBlock(approx)).ok());
+  const RunResult measured = run(std::string(TSATTITUDE_BIN_DIR) + "/tsattitude station measure --port " +
+                                 instruments.totalStation().address() + " --control " + dir.path() +
+                                 "/control.csv --station " + dir.path() + "/approx.yaml --faces 1 --output " +
+                                 dir.path() + "/obs.csv 2>&1");
+  EXPECT_EQ(measured.exit_code, 1) << measured.output;
+  EXPECT_NE(measured.output.find("skipping R2 face 1: no prism within"), std::string::npos) << measured.output;
+  EXPECT_NE(measured.output.find("only 1 point(s) measured"), std::string::npos) << measured.output;
+}
+
+}  // namespace
+}  // namespace tsattitude::sim
