@@ -2,3 +2,6 @@
 tsattitude_add_test(measure_cli_test SOURCES measure_cli_test.cpp
   DEPS tsattitude::formats tsattitude::model nlohmann_json::nlohmann_json)
 add_dependencies(measure_cli_test tsattitude)
+tsattitude_add_test(station_cli_test SOURCES station_cli_test.cpp
+  DEPS tsattitude::formats nlohmann_json::nlohmann_json)
+add_dependencies(station_cli_test tsattitude)
