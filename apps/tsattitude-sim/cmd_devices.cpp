@@ -18,7 +18,8 @@
 //   station-hangup MS | inclinometer-hangup MS (unplugged for MS ms; −1: until station-back / inclinometer-plugged) |
 //   station-garbled | station-clean | inclinometer-garbled | inclinometer-clean | station-silent | station-talk |
 //   inclinometer-offset X_DEG Y_DEG | station-override D_M HZ_RAD V_RAD (nan: keep; --motion only) |
-//   station-normal | camera-stop | camera-start | camera-packet-loss RATIO
+//   station-normal | camera-stop | camera-start | camera-packet-loss RATIO |
+//   station-aim PRISM (the operator turns the telescope by hand roughly onto a reference prism)
 // --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
 // --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
 // for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
@@ -281,6 +282,13 @@ int runDevices(const DevicesArgs& a) {
       moving->overrideStation(d, hz, v);
     } else if (c == "station-normal" && moving) {
       moving->overrideStation(std::nan(""), std::nan(""), std::nan(""));
+    } else if (c == "station-aim") {
+      std::string prism;
+      in >> prism;
+      if (!instruments.totalStation().aimAt(prism)) {
+        log::warning("sim", a.control + ": no reference prism '" + prism + "'");
+        return;
+      }
     } else if (c == "camera-stop" && camera) {
       camera->stop();
     } else if (c == "camera-start" && camera) {

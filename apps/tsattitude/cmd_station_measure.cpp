@@ -1,10 +1,12 @@
-// tsattitude station measure --port P --control CONTROL.csv --station STATION.yaml [--faces 2] [--points R1,R2]
+// tsattitude station measure --port P --control CONTROL.csv [--station STATION.yaml] [--faces 2] [--points R1,R2]
 //   [--search-rad 0.02] --output OBS.csv: turns the total station to each control point (the direction a previous
 // or approximate set-up predicts: AUT_MakePositioning), lets ATR aim at the prism (AUT_FineAdjust within
 // ±search-rad), measures angles and distance (TMC_DoMeasure, TMC_GetSimpleMea) in face 1 and, with --faces 2,
 // in face 2 (positioned at Hz + 180°, 360° − V), writes the observations CSV atomically, and turns back to where
-// the instrument pointed before (ATR on the sensor's prism again). A point whose prism ATR cannot find is skipped
-// with a warning. Exit 1 when fewer than two points were measured or the instrument fails.
+// the instrument pointed before (ATR on the sensor's prism again). Without --station the operator aims at the
+// first two points by hand when asked (Enter on standard input); an approximate set-up from those two then
+// predicts every direction. A point whose prism ATR cannot find is skipped with a warning. Exit 1 when fewer
+// than two points were measured or the instrument fails.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -31,6 +33,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 struct StationMeasureOptions {
   std::string port, control, station, output, points;
+  double instrument_height_m = 0;  // without --station
   int faces = 2;
   int baud = 19200;
   bool crc = false;
@@ -88,11 +91,53 @@ Result<model::FaceObservation> measureFace(devices::GeoComTotalStation& ts, cons
   return f;
 }
 
+// No previous set-up: the operator aims at the first two points by hand; their face readings give a first set-up
+// (two points with distances determine it) that predicts every other direction.
+Result<Eigen::Vector4d> operatorSetUp(devices::GeoComTotalStation& ts, const formats::ControlPointFile& control,
+                                      const std::vector<const formats::ControlPointRow*>& targets,
+                                      const StationMeasureOptions& o, int incline_mode) {
+  if (targets.size() < 2) return makeError("a set-up needs two points; give --points with at least two");
+  std::vector<model::FaceObservation> rows;
+  for (size_t k = 0; k < 2; ++k) {
+    const std::string& point = targets[k]->point;
+    std::cerr << "aim the telescope at " << point << " (roughly: ATR searches ±" << formatDouble(o.search_rad)
+              << " rad), then press Enter" << std::endl;
+    std::string line;
+    if (!std::getline(std::cin, line)) {
+      return makeError("no answer on standard input while waiting for the aim at " + point +
+                       " (without --station the operator aims at the first two points)");
+    }
+    if (auto s = ts.fineAdjust(o.search_rad, o.search_rad); !s) {
+      return makeError(point + ": no prism near where the telescope points (" + s.message() + ")");
+    }
+    if (auto s = ts.doMeasure(1, incline_mode); !s) return makeError(point + ": TMC_DoMeasure: " + s.message());
+    auto m = ts.measure();
+    if (!m) return makeError(point + ": " + m.message());
+    if (!m->distance_valid) return makeError(point + ": no distance measured");
+    (void)ts.doMeasure(3, incline_mode);
+    model::FaceObservation f;
+    f.point = point;
+    f.hz_rad = wrapTwoPi(m->hz_rad);
+    f.v_rad = m->v_rad;
+    f.face = m->v_rad > kPi ? 2 : 1;
+    f.slope_distance_m = m->slope_distance_m;
+    rows.push_back(f);
+  }
+  auto reduced = model::reduceFaces(rows);
+  if (!reduced) return reduced.error();
+  model::ResectionOptions options;
+  options.instrument_height_m = o.instrument_height_m;
+  auto solved = model::solveResection(control.points(), *reduced, options);
+  if (!solved) return makeError("no approximate set-up from " + rows[0].point + " and " + rows[1].point + ": " + solved.message());
+  std::fprintf(stderr, "approximate set-up from %s and %s: N %.3f E %.3f H %.3f, Hz 0 at %.4f deg\n",
+               rows[0].point.c_str(), rows[1].point.c_str(), solved->north_m, solved->east_m, solved->height_m,
+               solved->hz_zero_azimuth_rad * 180 / kPi);
+  return Eigen::Vector4d(solved->north_m, solved->east_m, solved->height_m, solved->hz_zero_azimuth_rad);
+}
+
 int runStationMeasure(const StationMeasureOptions& o) {
   auto control = formats::readControlPoints(o.control);
   if (!control) return measureFail(control.message());
-  auto station = formats::readStationFile(o.station);
-  if (!station) return measureFail(station.message());
   std::vector<const formats::ControlPointRow*> targets;
   if (o.points.empty()) {
     for (const auto& r : control->rows) targets.push_back(&r);
@@ -117,12 +162,23 @@ int runStationMeasure(const StationMeasureOptions& o) {
   if (auto s = ts.setUserLockState(false); !s) return measureFail(s.message());  // no tracking while turning
   if (auto s = ts.setUserAtrState(true); !s) return measureFail(s.message());
 
-  const Eigen::Vector4d set_up(station->north_m, station->east_m, station->height_m,
-                               station->hz_zero_azimuth_deg * kPi / 180);
+  Eigen::Vector4d set_up;
+  double instrument_height_m = o.instrument_height_m;
+  if (!o.station.empty()) {
+    auto station = formats::readStationFile(o.station);
+    if (!station) return measureFail(station.message());
+    set_up = Eigen::Vector4d(station->north_m, station->east_m, station->height_m,
+                             station->hz_zero_azimuth_deg * kPi / 180);
+    instrument_height_m = station->instrument_height_m;
+  } else {
+    auto approximate = operatorSetUp(ts, *control, targets, o, opt.incline_mode);
+    if (!approximate) return measureFail(approximate.message());
+    set_up = *approximate;
+  }
   std::vector<model::FaceObservation> rows;
   std::vector<std::string> skipped;
   for (const auto* target : targets) {
-    const auto predicted = model::predictObservation(set_up, station->instrument_height_m, target->coordinates);
+    const auto predicted = model::predictObservation(set_up, instrument_height_m, target->coordinates);
     const double hz = wrapTwoPi(predicted.hz_v_d[0]), v = predicted.hz_v_d[1];
     std::vector<model::FaceObservation> faces;
     std::string error;
@@ -163,7 +219,8 @@ int runStationMeasure(const StationMeasureOptions& o) {
   std::vector<std::string> comments{"tsattitude station measure " + std::string(date) + ", " + id->instrument_name +
                                         " #" + std::to_string(id->serial_number) + ", " + std::to_string(o.faces) +
                                         " face(s)",
-                                    "control: " + o.control + ", approximate set-up: " + o.station};
+                                    "control: " + o.control + ", approximate set-up: " +
+                                        (o.station.empty() ? std::string("the operator's aim") : o.station)};
   if (!skipped.empty()) {
     std::string list;
     for (const auto& s : skipped) list += " " + s;
@@ -183,8 +240,10 @@ std::function<int()> setupStationMeasure(CLI::App& station) {
   cmd->add_option("--port", o->port, "the total station: serial device path, or HOST:PORT")->required();
   cmd->add_option("--control", o->control, "control points CSV")->required();
   cmd->add_option("--station", o->station,
-                  "an approximate set-up (a station file, as solve --output writes) that predicts each direction")
-      ->required();
+                  "an approximate set-up (a station file, as solve --output writes) that predicts each direction; "
+                  "without it the operator aims at the first two points when asked");
+  cmd->add_option("--instrument-height", o->instrument_height_m, "without --station: trunnion axis above the point, m")
+      ->check(CLI::Range(-10.0, 10.0));
   cmd->add_option("--output", o->output, "observations CSV to write")->required();
   cmd->add_option("--faces", o->faces, "1 or 2 (default 2)")->check(CLI::Range(1, 2));
   cmd->add_option("--points", o->points, "comma-separated subset of the control points, in this order");

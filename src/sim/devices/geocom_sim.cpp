@@ -74,6 +74,17 @@ bool GeoComSimulator::fineAdjustTo(double range_hz_rad, double range_v_rad, cons
   return true;
 }
 
+bool GeoComSimulator::aimAt(const std::string& name, double off_hz_rad, double off_v_rad) {
+  for (size_t k = 0; k < config_.setup.prisms.size(); ++k) {
+    if (config_.setup.prisms[k].name != name) continue;
+    const StationTruth t = reference(k);
+    std::lock_guard<std::mutex> lock(inject_mutex_);
+    pending_aim_ = Aim{wrapTwoPi(t.hz_rad + off_hz_rad), t.v_rad + off_v_rad};
+    return true;
+  }
+  return false;
+}
+
 void GeoComSimulator::onBytes(const std::uint8_t* data, std::size_t n, MonoNs now) {
   splitter_.feed(data, n, [&](const serial::LineSplitter::Event& ev) {
     if (ev.kind == serial::LineSplitter::Event::kLine) handleLine(ev.line, now);
@@ -86,6 +97,20 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
     countRequest();
     reply("?\r\n");
     return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(inject_mutex_);
+    if (pending_aim_) {  // turned by hand: aimed at no prism, in face 1, until AUT_FineAdjust
+      aim_hz_rad_ = pending_aim_->hz_rad;
+      aim_v_rad_ = pending_aim_->v_rad;
+      pending_aim_.reset();
+      face_ = 1;
+      target_ = -2;
+      positioned_ = true;
+      fine_adjusted_ = false;
+      distance_valid_ = false;
+      lock_status_ = 0;
+    }
   }
   devices::GeoComParse parsed = devices::parseGeoComLine(line);
   if (parsed.status == devices::GeoComParseStatus::kNotGeoCom && trim(line).empty()) return;

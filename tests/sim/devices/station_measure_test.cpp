@@ -3,7 +3,10 @@
 // within 3σ of the simulator's true station, and the collimation and index error it reports are the simulator's.
 // The simulator's noise is seeded and the command's requests are always the same, so each run sees the same
 // numbers; nothing here waits on time except for replies.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -186,6 +189,66 @@ TEST(StationMeasure, APrismATRCannotFindIsSkippedAndNamed) {
   EXPECT_EQ(measured.exit_code, 1) << measured.output;
   EXPECT_NE(measured.output.find("skipping R2 face 1: no prism within"), std::string::npos) << measured.output;
   EXPECT_NE(measured.output.find("only 1 point(s) measured"), std::string::npos) << measured.output;
+}
+
+// Without a previous set-up the operator aims at the first two points when asked: the test turns the simulated
+// telescope by hand (aimAt) only once the prompt is there, then answers Enter.
+TEST(StationMeasure, WithoutASetUpTheOperatorAimsAtTheFirstTwoPoints) {
+  const DeviceSimConfig config = exampleConfig();
+  const SimStationSetup& setup = config.total_station.setup;
+  SimulatedInstruments instruments(config);
+  ASSERT_TRUE(instruments.start().ok());
+  testing::TempDir dir;
+  std::string control = "point,north_m,east_m,height_m,target_height_m\n";
+  for (const auto& p : setup.prisms) {
+    control += p.name + "," + std::to_string(p.north_m) + "," + std::to_string(p.east_m) + "," +
+               std::to_string(p.height_m) + ",0\n";
+  }
+  ASSERT_TRUE(writeFileAtomically(dir.path() + "/control.csv", control).ok());
+  const std::string log = dir.path() + "/measure.log";
+  // Everything the child needs is ready before fork: the simulator's threads run, so the child only execs.
+  const std::string bin = TSATTITUDE_BIN_DIR "/tsattitude";
+  const std::string port = instruments.totalStation().address(), ctl = dir.path() + "/control.csv",
+                    out = dir.path() + "/obs.csv";
+  int in[2];
+  ASSERT_EQ(::pipe(in), 0);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(in[0], 0);
+    ::close(in[0]);
+    ::close(in[1]);
+    const int err = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(err, 2);
+    ::dup2(err, 1);
+    ::execl(bin.c_str(), bin.c_str(), "station", "measure", "--port", port.c_str(), "--control", ctl.c_str(),
+            "--points", "R4,R1,R2,R3,R5", "--output", out.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(in[0]);
+  auto logText = [&] {
+    auto t = readFile(log);
+    return t.ok() ? *t : std::string();
+  };
+  for (const char* point : {"R4", "R1"}) {
+    const std::string prompt = std::string("aim the telescope at ") + point;
+    ASSERT_TRUE(testing::eventually([&] { return logText().find(prompt) != std::string::npos; }, 30000)) << logText();
+    ASSERT_TRUE(instruments.totalStation().aimAt(point));
+    ASSERT_EQ(::write(in[1], "\n", 1), 1);
+  }
+  ::close(in[1]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << logText();
+  EXPECT_NE(logText().find("approximate set-up from R4 and R1"), std::string::npos) << logText();
+  const RunResult solved = run(std::string(TSATTITUDE_BIN_DIR) + "/tsattitude station solve --control " + dir.path() +
+                               "/control.csv --observations " + dir.path() + "/obs.csv --json");
+  ASSERT_EQ(solved.exit_code, 0) << solved.output;
+  const auto j = nlohmann::json::parse(solved.output);
+  EXPECT_EQ(j["residuals"].size(), 5u);
+  EXPECT_LT(std::fabs(j["north_m"].get<double>() - setup.north_m), 3 * j["sigma"]["north_m"].get<double>());
+  EXPECT_LT(std::fabs(j["east_m"].get<double>() - setup.east_m), 3 * j["sigma"]["east_m"].get<double>());
+  EXPECT_LT(std::fabs(j["hz_zero_azimuth_deg"].get<double>() - setup.hz_zero_azimuth_deg) * 3600,
+            3 * j["sigma"]["hz_zero_azimuth_arcsec"].get<double>());
 }
 
 }  // namespace

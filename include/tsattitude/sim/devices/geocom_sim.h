@@ -20,6 +20,7 @@
 #include <atomic>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -72,6 +73,9 @@ class GeoComSimulator final : public SimulatorBase {
   int lockStatus() const { return lock_status_; }
   bool lockMode() const { return lock_on_; }
   int edmMode() const { return edm_mode_; }
+  // The operator turns the telescope by hand towards reference prism `name`, missing it by the offsets (ATR's
+  // AUT_FineAdjust then finds it); applied before the next request is answered. False when there is no such prism.
+  bool aimAt(const std::string& name, double off_hz_rad = 0.004, double off_v_rad = -0.002);
   // Which prism the telescope is on: -1 the sensor's, k ≥ 0 setup.prisms[k], -2 none (after a positioning).
   int target() const { return target_; }
 
@@ -109,6 +113,10 @@ class GeoComSimulator final : public SimulatorBase {
     bool as_com;
   };
   std::map<int, Injection> injections_;
+  struct Aim {
+    double hz_rad, v_rad;
+  };
+  std::optional<Aim> pending_aim_;  // guarded by inject_mutex_
   PoseKeyedNoise keyed_;
   double noise(MonoNs now) {
     return config_.pose_keyed_noise ? keyed_.next(table_, now) : std::normal_distribution<double>(0.0, 1.0)(rng());
