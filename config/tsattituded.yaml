@@ -47,7 +47,8 @@ alignment:
   max_sample_age_ms: 100   # a sample farther than this from the frame's time makes the pose stale and invalid
   frame_queue: 8           # frames waiting for the event loop; beyond it the oldest is dropped (counted)
 
-# The total station's set-up in the site's (North, East, Height) grid.
+# The total station's set-up in the site's (North, East, Height) grid: this map, or the path of the file
+# `tsattitude station solve --output station.yaml` writes (station: station.yaml; README "Setting up the station").
 station:
   north_m: 0.0
   east_m: 0.0
