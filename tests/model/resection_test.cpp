@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "tsattitude/model/reference_check.h"
 #include "tsattitude/model/resection.h"
 
 namespace tsattitude::model {
@@ -233,6 +234,98 @@ TEST(Resection, ChiSquaredQuantilesMatchTables) {
   EXPECT_NEAR(chiSquaredQuantile(0.975, 8), 17.5345, 1e-4);
   EXPECT_NEAR(chiSquaredQuantile(0.95, 1), 3.8415, 1e-4);
   EXPECT_NEAR(chiSquaredQuantile(0.975, 30), 46.9792, 1e-4);
+}
+
+// The reference check: two points, one behind and one ahead on the station's line, both faces averaged.
+std::vector<PointObservation> referenceReadings(const ControlPoints& control, const Truth& t) {
+  auto reduced = reduceFaces(observe(control, t));
+  EXPECT_TRUE(reduced.ok());
+  return reduced.ok() ? *reduced : std::vector<PointObservation>{};
+}
+
+TEST(ReferenceCheck, AStationInPlacePassesAndAMovedOneIsCaughtWithItsShift) {
+  Truth t;
+  const ControlPoints refs{{"R1", {1030.0, 2010.0, 50.5, 0.0}}, {"R4", {960.0, 1985.0, 49.5, 0.0}}};
+  ReferenceCheckOptions o;
+  o.instrument_height_m = t.instrument_height_m;
+  o.distance_sigma_m = 0.0006;
+  o.distance_sigma_ppm = 0;
+  auto in_place = checkReferences(t.station, refs, referenceReadings(refs, t), o);
+  EXPECT_TRUE(in_place.passed);
+  ASSERT_TRUE(in_place.has_shift);
+  EXPECT_LT(in_place.shift.head<3>().norm(), 1e-9);
+  // 3 mm along the line to R1 (the worst direction for the angles: only the distances see it).
+  Truth shifted = t;
+  const Eigen::Vector3d along = Eigen::Vector3d(30.0, 10.0, 0.0).normalized() * 0.003;
+  shifted.station.head<3>() += along;
+  auto moved = checkReferences(t.station, refs, referenceReadings(refs, shifted), o);
+  EXPECT_FALSE(moved.passed);
+  ASSERT_TRUE(moved.has_shift);
+  EXPECT_NEAR(moved.shift[0], along[0], 1e-6);
+  EXPECT_NEAR(moved.shift[1], along[1], 1e-6);
+  bool named = false;
+  for (const auto& c : moved.points) named = named || c.why.find("Δd") != std::string::npos;
+  EXPECT_TRUE(named);
+  // 10″ turn.
+  Truth turned = t;
+  turned.station[3] += 10 * kArcsec;
+  auto turn = checkReferences(t.station, refs, referenceReadings(refs, turned), o);
+  EXPECT_FALSE(turn.passed);
+  EXPECT_NEAR(turn.shift[3], 10 * kArcsec, 1e-9);
+  for (const auto& c : turn.points) EXPECT_NE(c.why.find("ΔHz"), std::string::npos) << c.why;
+  // A point without control coordinates fails, named.
+  ControlPoints only_r1{{"R1", refs.at("R1")}};
+  auto unknown = checkReferences(t.station, only_r1, referenceReadings(refs, t), o);
+  EXPECT_FALSE(unknown.passed);
+}
+
+// Many checks with the simulator's noise (1″, 0.6 mm, both faces) on the daemon test's geometry (two prisms
+// behind, 40 m and 60 m): noise alone never fails one at k = 5; a 10″ turn is caught every time, a 3 mm shift in
+// any horizontal direction all but always (along the lines of sight only the distances see it, at about 7σ: a
+// check misses it when the noise takes 2σ off both points' distances, about 1 in 5000 there).
+TEST(ReferenceCheck, NoiseNeverFailsAndAShiftOrTurnIsAlwaysCaught) {
+  Truth t;
+  t.station = Eigen::Vector4d(0, 0, 0, 0);
+  t.instrument_height_m = 0;
+  t.collimation_rad = 6 * kArcsec;
+  t.index_rad = -4 * kArcsec;
+  const ControlPoints refs{{"R1", {40 * std::cos(3.0), 40 * std::sin(3.0), 0.5, 0}},
+                           {"R2", {60 * std::cos(3.5), 60 * std::sin(3.5), -0.3, 0}}};
+  ReferenceCheckOptions o;
+  o.distance_sigma_m = 0.0006;
+  o.distance_sigma_ppm = 0;
+  o.station_sigma = Eigen::Vector4d(1e-4, 1e-4, 1e-4, 0.1 * kArcsec);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n(0, 1);
+  auto noisy = [&](const Truth& truth) {
+    auto rows = observe(refs, truth);
+    for (auto& r : rows) {
+      r.hz_rad += kArcsec * n(rng);
+      r.v_rad += kArcsec * n(rng);
+      r.slope_distance_m += 0.0006 * n(rng);
+    }
+    auto reduced = reduceFaces(rows);
+    return reduced.ok() ? *reduced : std::vector<PointObservation>{};
+  };
+  int false_alarms = 0;
+  for (int i = 0; i < 100000; ++i) false_alarms += checkReferences(t.station, refs, noisy(t), o).passed ? 0 : 1;
+  EXPECT_EQ(false_alarms, 0);
+  int missed_shift = 0, missed_turn = 0, trials = 0;
+  for (int dir = 0; dir < 36; ++dir) {
+    Truth moved = t;
+    moved.station[0] += 0.003 * std::cos(dir * kPi / 18);
+    moved.station[1] += 0.003 * std::sin(dir * kPi / 18);
+    Truth turned = t;
+    turned.station[3] += 10 * kArcsec;
+    for (int i = 0; i < 500; ++i, ++trials) {
+      missed_shift += checkReferences(t.station, refs, noisy(moved), o).passed ? 1 : 0;
+      missed_turn += checkReferences(t.station, refs, noisy(turned), o).passed ? 1 : 0;
+    }
+  }
+  std::printf("100000 checks on noise: %d failed; 3 mm shifts missed %d of %d, 10\" turns missed %d of %d\n",
+              false_alarms, missed_shift, trials, missed_turn, trials);
+  EXPECT_LE(missed_shift, trials / 1000);
+  EXPECT_EQ(missed_turn, 0);
 }
 
 }  // namespace
