@@ -9,6 +9,7 @@
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
+#include "tsattitude/formats/station.h"
 #include "yaml_load.h"
 
 namespace tsattitude::formats {
@@ -253,8 +254,8 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
   DaemonConfig c;
   c.path = source;
   if (!root.IsMap()) return makeError(source + ": expected a YAML map (a tsattituded configuration)");
-  rd.section(root, "", {"calibration", "source", "devices", "synthetic", "noise", "alignment", "station", "machine",
-                        "server", "gpsd"});
+  rd.section(root, "", {"calibration", "source", "devices", "synthetic", "noise", "alignment", "station",
+                        "reference_check", "machine", "server", "gpsd"});
   rd.text(root, "", "calibration", &c.calibration);
   if (!rd.failed() && c.calibration.empty()) rd.fail(root, "calibration", "missing (the calibration file's path)");
   c.calibration = resolve(base_dir, c.calibration);
@@ -341,6 +342,60 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
     }
   } else {
     stationMap(rd, st, &c.station);
+  }
+
+  const YAML::Node rc = root["reference_check"];
+  if (rd.section(rc, "reference_check", {"every_s", "points", "control", "faces", "search_rad", "tolerance", "on_fail"})) {
+    ReferenceCheckConfig r;
+    rd.number(rc, "reference_check", "every_s", &r.every_s, 10, 86400 * 7);
+    rd.integer(rc, "reference_check", "faces", &r.faces, 1, 2);
+    rd.number(rc, "reference_check", "search_rad", &r.search_rad, 0.001, 0.5);
+    rd.text(rc, "reference_check", "control", &r.control);
+    std::string on_fail = "invalidate";
+    rd.text(rc, "reference_check", "on_fail", &on_fail);
+    rd.oneOf(rc, "reference_check", "on_fail", on_fail, {"invalidate", "flag"});
+    r.invalidate = on_fail == "invalidate";
+    const YAML::Node tol = rc["tolerance"];
+    if (rd.section(tol, "reference_check.tolerance", {"hz_arcsec", "v_arcsec", "distance_mm", "k_sigma"})) {
+      rd.number(tol, "reference_check.tolerance", "hz_arcsec", &r.hz_arcsec, 0, 3600);
+      rd.number(tol, "reference_check.tolerance", "v_arcsec", &r.v_arcsec, 0, 3600);
+      rd.number(tol, "reference_check.tolerance", "distance_mm", &r.distance_mm, 0, 10000);
+      rd.number(tol, "reference_check.tolerance", "k_sigma", &r.k_sigma, 0, 100);
+    }
+    const YAML::Node pts = rc["points"];
+    if (!rd.failed()) {
+      if (!pts.IsDefined() || !pts.IsSequence() || pts.size() == 0) {
+        rd.fail(pts.IsDefined() ? pts : rc, "reference_check.points", "expected a list of at least one point name");
+      } else {
+        for (std::size_t i = 0; i < pts.size(); ++i) {
+          if (!pts[i].IsScalar() || pts[i].Scalar().empty()) {
+            rd.fail(pts[i], "reference_check.points[" + std::to_string(i) + "]", "expected a point name");
+            break;
+          }
+          r.points.push_back(pts[i].Scalar());
+        }
+      }
+    }
+    if (!rd.failed() && r.control.empty()) rd.fail(rc, "reference_check.control", "missing (the control points' CSV)");
+    if (!rd.failed()) {
+      r.control = resolve(base_dir, r.control);
+      auto control = readControlPoints(r.control);
+      if (!control) {
+        rd.fail(rc["control"], "reference_check.control", control.message());
+      } else {
+        for (std::size_t i = 0; i < r.points.size() && !rd.failed(); ++i) {
+          const ControlPointRow* row = control->find(r.points[i]);
+          if (!row) {
+            rd.fail(pts[i], "reference_check.points[" + std::to_string(i) + "]",
+                    "'" + r.points[i] + "' is not in " + r.control);
+          } else {
+            r.control_points.push_back({row->point, row->coordinates.north_m, row->coordinates.east_m,
+                                        row->coordinates.height_m, row->coordinates.target_height_m});
+          }
+        }
+      }
+    }
+    c.reference_check = r;
   }
 
   const YAML::Node ma = root["machine"];

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <stdlib.h>
 #include <unistd.h>
 
 #include "tsattitude/base/file.h"
@@ -219,6 +220,49 @@ TEST(StationFiles, TheStationBlockReadsBackThroughTheDaemonConfiguration) {
       << missing.message();
   std::remove(file.c_str());
   rmdir(dir);
+}
+
+TEST(StationFiles, TheReferenceCheckConfigurationReadsItsControlPoints) {
+  char dir[] = "/tmp/tsattitude-refcheck-test-XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string d = dir;
+  ASSERT_TRUE(writeFileAtomically(d + "/control.csv",
+                                  "point,north_m,east_m,height_m,target_height_m\nR1,1,2,3,0.1\nR2,4,5,6,0\n")
+                  .ok());
+  const std::string head = "calibration: c.yaml\nsource: synthetic\n";
+  auto ok = parseDaemonConfig(head + "reference_check: {every_s: 300, points: [R2, R1], control: control.csv, "
+                                     "tolerance: {hz_arcsec: 8, k_sigma: 4}, on_fail: flag}\n",
+                              d + "/d.yaml", d);
+  ASSERT_TRUE(ok.ok()) << ok.message();
+  ASSERT_TRUE(ok->reference_check.has_value());
+  const ReferenceCheckConfig& r = *ok->reference_check;
+  EXPECT_EQ(r.every_s, 300);
+  ASSERT_EQ(r.control_points.size(), 2u);
+  EXPECT_EQ(r.control_points[0].point, "R2");
+  EXPECT_EQ(r.control_points[1].target_height_m, 0.1);
+  EXPECT_EQ(r.hz_arcsec, 8);
+  EXPECT_EQ(r.v_arcsec, 10);
+  EXPECT_EQ(r.k_sigma, 4);
+  EXPECT_FALSE(r.invalidate);
+  EXPECT_EQ(r.faces, 2);
+  struct Case {
+    std::string text;
+    const char* expect;
+  } cases[] = {
+      {"reference_check: {points: [R9], control: control.csv}\n", "d.yaml:3:28: reference_check.points[0]: 'R9' is not in"},
+      {"reference_check: {points: [], control: control.csv}\n", "reference_check.points: expected a list of at least one"},
+      {"reference_check: {points: [R1]}\n", "reference_check.control: missing"},
+      {"reference_check: {points: [R1], control: nowhere.csv}\n", "reference_check.control: "},
+      {"reference_check: {points: [R1], control: control.csv, on_fail: ignore}\n", "'ignore' is not one of: invalidate, flag"},
+      {"reference_check: {points: [R1], control: control.csv, every_s: 1}\n", "reference_check.every_s: must be within"},
+      {"reference_check: {points: [R1], control: control.csv, tolerance: {hz: 3}}\n", "reference_check.tolerance.hz: unknown field"},
+  };
+  for (const auto& c : cases) {
+    auto bad = parseDaemonConfig(head + c.text, d + "/d.yaml", d);
+    ASSERT_FALSE(bad.ok()) << c.text;
+    EXPECT_NE(bad.message().find(c.expect), std::string::npos) << bad.message();
+  }
+  (void)!system(("rm -rf '" + d + "'").c_str());
 }
 
 }  // namespace

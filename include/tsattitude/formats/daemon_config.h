@@ -73,6 +73,20 @@ struct StationConfig {
   std::string file;                                       // the file it came from when not inline
 };
 
+// reference_check: every every_s (and on request) the daemon turns the station to each reference point,
+// measures it and compares it with the set-up's prediction (docs/daemon.md "The reference check").
+struct ReferenceCheckConfig {
+  double every_s = 600;
+  std::vector<std::string> points;                         // at least one
+  std::string control;                                     // the control CSV, resolved against the config's folder
+  std::vector<StationControlPointConfig> control_points;   // the named points, read from `control`
+  int faces = 2;                                           // 2 cancels collimation and index error
+  double search_rad = 0.02;                                // AUT_FineAdjust's range around the predicted direction
+  double hz_arcsec = 10, v_arcsec = 10, distance_mm = 5;   // tolerance: beyond any, the check fails
+  double k_sigma = 5;                                      // tolerance: beyond k·σ of the noise, it fails too
+  bool invalidate = true;                                  // on_fail: invalidate (valid=false) | flag (flag only)
+};
+
 struct MachineConfig {
   Eigen::Vector3d mounting_ypr_deg = Eigen::Vector3d::Zero();  // machine_from_body as eq-10 angles
   Eigen::Vector3d lever_arm_in_body_m = Eigen::Vector3d::Zero();  // prism centre → machine point
@@ -106,6 +120,7 @@ struct DaemonConfig {
   double max_sample_age_ms = 100;  // beyond it a pose is stale and invalid
   int frame_queue = 8;             // frames waiting between the camera thread and the event loop
   StationConfig station;
+  std::optional<ReferenceCheckConfig> reference_check;
   std::optional<MachineConfig> machine;
   ServerConfig server;
   GpsdConfig gpsd;
