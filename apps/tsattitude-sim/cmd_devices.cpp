@@ -19,7 +19,8 @@
 //   station-garbled | station-clean | inclinometer-garbled | inclinometer-clean | station-silent | station-talk |
 //   inclinometer-offset X_DEG Y_DEG | station-override D_M HZ_RAD V_RAD (nan: keep; --motion only) |
 //   station-normal | camera-stop | camera-start | camera-packet-loss RATIO |
-//   station-aim PRISM (the operator turns the telescope by hand roughly onto a reference prism)
+//   station-aim PRISM (the operator turns the telescope by hand roughly onto a reference prism) |
+//   station-knock DN_MM DE_MM DH_MM TURN_ARCSEC (the bracket knocked: the instrument moves and turns, cumulatively)
 // --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
 // --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
 // for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
@@ -282,6 +283,9 @@ int runDevices(const DevicesArgs& a) {
       moving->overrideStation(d, hz, v);
     } else if (c == "station-normal" && moving) {
       moving->overrideStation(std::nan(""), std::nan(""), std::nan(""));
+    } else if (c == "station-knock") {
+      const double dn = number(0), de = number(0), dh = number(0), turn = number(0);
+      instruments.totalStation().knock(dn * 1e-3, de * 1e-3, dh * 1e-3, turn * 3.14159265358979323846 / 180 / 3600);
     } else if (c == "station-aim") {
       std::string prism;
       in >> prism;

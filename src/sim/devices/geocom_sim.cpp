@@ -36,14 +36,38 @@ double wrapTwoPi(double a) {
 }
 }  // namespace
 
+void GeoComSimulator::knock(double dn_m, double de_m, double dh_m, double turn_rad) {
+  std::lock_guard<std::mutex> lock(knock_mutex_);
+  knock_.dn_m += dn_m;
+  knock_.de_m += de_m;
+  knock_.dh_m += dh_m;
+  knock_.turn_rad += turn_rad;
+}
+
+StationTruth GeoComSimulator::afterKnock(StationTruth t) const {
+  const Knock k = knocked();
+  if (k.dn_m == 0 && k.de_m == 0 && k.dh_m == 0 && k.turn_rad == 0) return t;
+  // The prism in the unknocked instrument's frame (x: Hz = 0, y: Hz = 90°, z: up), less the shift carried into
+  // that frame (grid → instrument: a turn by −ω), read by the turned instrument.
+  const double w = config_.setup.hz_zero_azimuth_deg * kPi / 180;
+  const double px = t.slope_distance_m * std::sin(t.v_rad) * std::cos(t.hz_rad) - (k.dn_m * std::cos(w) + k.de_m * std::sin(w));
+  const double py = t.slope_distance_m * std::sin(t.v_rad) * std::sin(t.hz_rad) - (-k.dn_m * std::sin(w) + k.de_m * std::cos(w));
+  const double pz = t.slope_distance_m * std::cos(t.v_rad) - k.dh_m;
+  t.hz_rad = wrapTwoPi(std::atan2(py, px) - k.turn_rad);
+  t.v_rad = std::atan2(std::hypot(px, py), pz);
+  t.slope_distance_m = std::sqrt(px * px + py * py + pz * pz);
+  return t;
+}
+
 StationTruth GeoComSimulator::reference(size_t k) const {
   const SimStationSetup& st = config_.setup;
   const SimReferencePrism& p = st.prisms[k];
-  const double dn = p.north_m - st.north_m, de = p.east_m - st.east_m;
-  const double dh = p.height_m - (st.height_m + st.instrument_height_m);
+  const Knock kn = knocked();
+  const double dn = p.north_m - (st.north_m + kn.dn_m), de = p.east_m - (st.east_m + kn.de_m);
+  const double dh = p.height_m - (st.height_m + kn.dh_m + st.instrument_height_m);
   const double s = std::hypot(dn, de);
   StationTruth t;
-  t.hz_rad = wrapTwoPi(std::atan2(de, dn) - st.hz_zero_azimuth_deg * kPi / 180);
+  t.hz_rad = wrapTwoPi(std::atan2(de, dn) - st.hz_zero_azimuth_deg * kPi / 180 - kn.turn_rad);
   t.v_rad = std::atan2(s, dh);
   t.slope_distance_m = std::hypot(s, dh);
   t.prism_visible = true;
@@ -52,7 +76,7 @@ StationTruth GeoComSimulator::reference(size_t k) const {
 
 StationTruth GeoComSimulator::aimed(const TableAngles& table, MonoNs now) const {
   const int target = target_;
-  if (target == -1) return world_.station(table, now);
+  if (target == -1) return afterKnock(world_.station(table, now));
   if (target >= 0) return reference(size_t(target));
   return StationTruth{aim_hz_rad_, aim_v_rad_, 0, false};
 }
@@ -67,7 +91,7 @@ bool GeoComSimulator::fineAdjustTo(double range_hz_rad, double range_v_rad, cons
     const double off = std::hypot(dhz * std::sin(t.v_rad), dv);
     if (off < best_off) best_off = off, best = k;
   };
-  consider(-1, world_.station(table, now));
+  consider(-1, afterKnock(world_.station(table, now)));
   for (size_t k = 0; k < config_.setup.prisms.size(); ++k) consider(int(k), reference(k));
   if (best == -2) return false;
   target_ = best;

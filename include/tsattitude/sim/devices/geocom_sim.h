@@ -76,6 +76,9 @@ class GeoComSimulator final : public SimulatorBase {
   // The operator turns the telescope by hand towards reference prism `name`, missing it by the offsets (ATR's
   // AUT_FineAdjust then finds it); applied before the next request is answered. False when there is no such prism.
   bool aimAt(const std::string& name, double off_hz_rad = 0.004, double off_v_rad = -0.002);
+  // A knocked bracket: the instrument moves by (dN, dE, dH) in the grid and turns by turn_rad about the vertical
+  // (its Hz = 0 turns clockwise), cumulatively. Every prism's readings follow, the sensor's too.
+  void knock(double dn_m, double de_m, double dh_m, double turn_rad);
   // Which prism the telescope is on: -1 the sensor's, k ≥ 0 setup.prisms[k], -2 none (after a positioning).
   int target() const { return target_; }
 
@@ -117,6 +120,17 @@ class GeoComSimulator final : public SimulatorBase {
     double hz_rad, v_rad;
   };
   std::optional<Aim> pending_aim_;  // guarded by inject_mutex_
+  struct Knock {
+    double dn_m = 0, de_m = 0, dh_m = 0, turn_rad = 0;
+  };
+  mutable std::mutex knock_mutex_;
+  Knock knock_;  // guarded by knock_mutex_
+  Knock knocked() const {
+    std::lock_guard<std::mutex> lock(knock_mutex_);
+    return knock_;
+  }
+  // A reading of the sensor's prism (in the instrument's frame before any knock) as the knocked instrument sees it.
+  StationTruth afterKnock(StationTruth t) const;
   PoseKeyedNoise keyed_;
   double noise(MonoNs now) {
     return config_.pose_keyed_noise ? keyed_.next(table_, now) : std::normal_distribution<double>(0.0, 1.0)(rng());
