@@ -31,6 +31,7 @@
 #include "tsattitude/daemon/synthetic.h"
 #include "tsattitude/daemon/tcp_server.h"
 #include "tsattitude/formats/calibration.h"
+#include "tsattitude/formats/daemon_config.h"
 #include "tsattitude/model/rotation.h"
 
 #ifndef TSATTITUDE_VERSION
@@ -154,6 +155,9 @@ struct Daemon::Impl {
   Status init();
   void onSignal(int signo);
   void reloadCalibration();
+  void reloadStation();
+  nlohmann::json stationJson() const;
+  nlohmann::json last_station_reload = nullptr;
   void onFrames();
   void publish(const Pose& pose);
   void onProtocolLine(ClientId id, std::string_view text);
@@ -383,6 +387,7 @@ void Daemon::Impl::cameraThread(SyntheticSensor sensor, double rate_hz, double l
 void Daemon::Impl::onSignal(int signo) {
   if (signo == SIGHUP) {
     reloadCalibration();
+    reloadStation();
     return;
   }
   log::notice(kLog, std::string("stopping on ") + (signo == SIGTERM ? "SIGTERM" : "SIGINT"));
@@ -402,6 +407,98 @@ void Daemon::Impl::reloadCalibration() {
   last_reload = {{"ok", true}, {"utc", isoUtc(wallNowNs(), 3)}, {"message", "reloaded"}};
 }
 
+// The set-up from the configuration file again (its station: block or the station file it names). A new set-up
+// clears station_moved: the installer has set the station up again.
+void Daemon::Impl::reloadStation() {
+  if (config.path.empty()) return;
+  auto fresh = formats::readDaemonConfig(config.path);
+  if (!fresh) {
+    log::error(kLog, "station reload failed, keeping the set-up: " + fresh.message());
+    last_station_reload = {{"ok", false}, {"utc", isoUtc(wallNowNs(), 3)}, {"message", fresh.message()}};
+    return;
+  }
+  config.station = fresh->station;
+  const formats::StationConfig& st = config.station;
+  pipeline->setStation(Eigen::Vector3d(st.north_m, st.east_m, st.height_m), st.instrument_height_m,
+                       st.hz_zero_azimuth_deg * kDegToRad);
+  if (devices) devices->setStation(st);
+  char b[200];
+  std::snprintf(b, sizeof b, "station set-up loaded: N %.4f E %.4f H %.4f m, Hz 0 at %.6f deg%s%s", st.north_m,
+                st.east_m, st.height_m, st.hz_zero_azimuth_deg, st.file.empty() ? "" : " from ", st.file.c_str());
+  log::notice(kLog, b);
+  last_station_reload = {{"ok", true}, {"utc", isoUtc(wallNowNs(), 3)}, {"message", b}};
+}
+
+nlohmann::json Daemon::Impl::stationJson() const {
+  const formats::StationConfig& st = config.station;
+  nlohmann::json j{{"north_m", st.north_m},
+                   {"east_m", st.east_m},
+                   {"height_m", st.height_m},
+                   {"instrument_height_m", st.instrument_height_m},
+                   {"hz_zero_azimuth_deg", st.hz_zero_azimuth_deg},
+                   {"file", st.file.empty() ? nlohmann::json(nullptr) : nlohmann::json(st.file)},
+                   {"last_reload", last_station_reload}};
+  j["sigma"] = st.sigma ? nlohmann::json{{"north_m", st.sigma->north_m},
+                                         {"east_m", st.sigma->east_m},
+                                         {"height_m", st.sigma->height_m},
+                                         {"hz_zero_azimuth_arcsec", st.sigma->hz_zero_azimuth_arcsec}}
+                        : nlohmann::json(nullptr);
+  const bool checking = devices && devices->checking(), moved = devices && devices->moved();
+  j["state"] = checking ? "checking" : moved ? "moved" : "set_up";
+  if (!config.reference_check || !devices) {
+    j["reference_check"] = nullptr;
+    return j;
+  }
+  const formats::ReferenceCheckConfig& rc = *config.reference_check;
+  const DeviceInputs::CheckCounts counts = devices->checkCounts();
+  nlohmann::json rj{{"every_s", rc.every_s},
+                    {"points", rc.points},
+                    {"faces", rc.faces},
+                    {"on_fail", rc.invalidate ? "invalidate" : "flag"},
+                    {"checks", counts.checks},
+                    {"failed", counts.failed}};
+  const auto last = devices->lastCheck();
+  if (!last) {
+    rj["last"] = nullptr;
+  } else {
+    constexpr double kRadToArcsec = 206264.80624709636;
+    nlohmann::json points = nlohmann::json::array();
+    for (const auto& c : last->result.points) {
+      points.push_back({{"point", c.point},
+                        {"passed", c.passed},
+                        {"why", c.why},
+                        {"faces", c.faces},
+                        {"dhz_arcsec", c.dhz_rad * kRadToArcsec},
+                        {"dv_arcsec", c.dv_rad * kRadToArcsec},
+                        {"dd_mm", c.dd_m * 1000},
+                        {"sigma_hz_arcsec", c.sigma_hz_rad * kRadToArcsec},
+                        {"sigma_v_arcsec", c.sigma_v_rad * kRadToArcsec},
+                        {"sigma_d_mm", c.sigma_d_m * 1000}});
+    }
+    nlohmann::json shift = nullptr;
+    if (last->result.has_shift) {
+      const auto& x = last->result.shift;
+      const auto& sx = last->result.shift_sigma;
+      shift = {{"north_mm", x[0] * 1000},
+               {"east_mm", x[1] * 1000},
+               {"height_mm", x[2] * 1000},
+               {"hz_zero_azimuth_arcsec", x[3] * kRadToArcsec},
+               {"sigma", {{"north_mm", sx[0] * 1000},
+                          {"east_mm", sx[1] * 1000},
+                          {"height_mm", sx[2] * 1000},
+                          {"hz_zero_azimuth_arcsec", sx[3] * kRadToArcsec}}}};
+    }
+    rj["last"] = {{"utc", isoUtc(last->utc_ns, 3)},
+                  {"duration_s", last->duration_s},
+                  {"passed", last->passed},
+                  {"error", last->error},
+                  {"points", points},
+                  {"shift", shift}};
+  }
+  j["reference_check"] = rj;
+  return j;
+}
+
 void Daemon::Impl::onFrames() {
   SpotSample s;
   while (queue->pop(&s)) {
@@ -410,6 +507,9 @@ void Daemon::Impl::onFrames() {
     camera.last_sample_ns = s.t_ns;
     ++camera.samples;
     ++frames;
+    if (devices && config.reference_check) {
+      pipeline->setStationState(devices->checking(), devices->moved(), config.reference_check->invalidate);
+    }
     const Pose& p = pipeline->process(s, utc);
     if (p.valid) ++valid_poses;
     publish(p);
@@ -492,6 +592,22 @@ void Daemon::Impl::onProtocolLine(ClientId id, std::string_view text) {
       subscribers[id].active = false;
       server->send(id, line({{"type", "unsubscribed"}}));
       return;
+    case RequestKind::kStation: {
+      if (req.station_reload) reloadStation();
+      nlohmann::json j = stationJson();
+      j["type"] = "station";
+      if (req.station_check) {
+        if (devices && config.reference_check) {
+          devices->requestReferenceCheck();
+          j["check_requested"] = true;
+        } else {
+          j["check_requested"] = false;
+          j["error"] = "no reference_check configured (or source: synthetic)";
+        }
+      }
+      server->send(id, line(j));
+      return;
+    }
   }
 }
 
@@ -599,6 +715,7 @@ nlohmann::json Daemon::Impl::status() const {
             {"dropped", server->dropped()},
             {"refused", server->refused()},
             {"gpsd", gpsd ? nlohmann::json(gpsd->clientCount()) : nlohmann::json(nullptr)}}},
+          {"station", stationJson()},
           {"calibration",
            {{"path", config.calibration},
             {"id", cal.id},

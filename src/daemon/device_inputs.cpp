@@ -81,7 +81,8 @@ DeviceInputs::DeviceInputs(const formats::DaemonConfig& config, FrameQueue& fram
       station_source_(config.total_station.protocol + ":" + config.total_station.port),
       inclinometer_source_(config.inclinometer.protocol + ":" + config.inclinometer.port),
       camera_source_(config.camera.source),
-      event_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {
+      event_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)),
+      station_set_up_(config.station) {
   inclinometer_ring_.items.resize(kRing);
   station_ring_.items.resize(kRing);
   station_.report.source = station_source_;
@@ -172,11 +173,171 @@ DeviceReport DeviceInputs::station() const {
   return station_.report;
 }
 
+void DeviceInputs::setStation(const formats::StationConfig& station) {
+  std::lock_guard<std::mutex> lock(check_mutex_);
+  station_set_up_ = station;
+  moved_ = false;
+}
+
+DeviceInputs::CheckCounts DeviceInputs::checkCounts() const {
+  std::lock_guard<std::mutex> lock(check_mutex_);
+  return counts_;
+}
+
+std::optional<ReferenceCheckReport> DeviceInputs::lastCheck() const {
+  std::lock_guard<std::mutex> lock(check_mutex_);
+  return last_check_;
+}
+
+bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, bool have_back, double back_hz_rad,
+                                     double back_v_rad) {
+  const formats::ReferenceCheckConfig& rc = *config_.reference_check;
+  checking_ = true;
+  const MonoNs t0 = monotonicNowNs();
+  formats::StationConfig st;
+  {
+    std::lock_guard<std::mutex> lock(check_mutex_);
+    st = station_set_up_;
+  }
+  log::info(kLog, "reference check: turning to " + std::to_string(rc.control_points.size()) + " reference point(s)");
+  (void)ts.stopTracking();  // TMC_STOP, LOCK off: the telescope turns freely
+  std::string error;
+  if (auto s = ts.setUserAtrState(true); !s) error = s.message();
+  const Eigen::Vector4d set_up(st.north_m, st.east_m, st.height_m, st.hz_zero_azimuth_deg * kPi / 180);
+  model::ControlPoints control;
+  std::vector<model::FaceObservation> rows;
+  std::vector<std::string> missing;
+  for (const auto& p : rc.control_points) {
+    if (!error.empty() || stop_) break;
+    const model::ControlPoint c{p.north_m, p.east_m, p.height_m, p.target_height_m};
+    control[p.point] = c;
+    const auto predicted = model::predictObservation(set_up, st.instrument_height_m, c);
+    const double hz = std::fmod(predicted.hz_v_d[0] + 2 * kPi, 2 * kPi), v = predicted.hz_v_d[1];
+    for (int face = 1; face <= rc.faces; ++face) {
+      const double to_hz = face == 1 ? hz : std::fmod(hz + kPi, 2 * kPi), to_v = face == 1 ? v : 2 * kPi - v;
+      const std::string what = p.point + " face " + std::to_string(face) + ": ";
+      Status s = ts.makePositioning(to_hz, to_v);
+      if (!s) {
+        error = what + s.message();
+        break;
+      }
+      if (s = ts.fineAdjust(rc.search_rad, rc.search_rad); !s) {
+        if (!devices::geocomIsNoTarget(ts.lastError().rc)) {
+          error = what + s.message();  // the instrument failing is no evidence that the station moved
+          break;
+        }
+        // Not at its predicted direction: the station moved more than the search range, or the prism is gone.
+        missing.push_back(p.point);
+        log::warning(kLog, "reference check: " + what + "not found: " + s.message());
+        break;
+      }
+      if (s = ts.doMeasure(1, 1); !s) {  // TMC_DEF_DIST
+        error = what + s.message();
+        break;
+      }
+      auto m = ts.measure();
+      (void)ts.doMeasure(3, 1);  // TMC_CLEAR
+      if (!m || !m->distance_valid) {
+        error = what + (m ? std::string("no distance") : m.message());
+        break;
+      }
+      rows.push_back({p.point, face, std::fmod(m->hz_rad + 2 * kPi, 2 * kPi), m->v_rad, m->slope_distance_m, true});
+    }
+  }
+  // Rows of a point not found on one face are left out; the point is reported as failed.
+  std::vector<model::FaceObservation> complete;
+  for (const auto& r : rows) {
+    bool gone = false;
+    for (const auto& m : missing) gone = gone || m == r.point;
+    if (!gone) complete.push_back(r);
+  }
+  ReferenceCheckReport report;
+  report.utc_ns = wallNowNs();
+  auto reduced = model::reduceFaces(complete);
+  if (!reduced && error.empty()) error = reduced.message();
+  if (reduced) {
+    model::ReferenceCheckOptions o;
+    o.angle_sigma_rad = config_.noise.station_angle_sigma_arcsec * kPi / 180 / 3600;
+    o.distance_sigma_m = config_.noise.distance_sigma_mm * 1e-3;
+    o.distance_sigma_ppm = config_.noise.distance_sigma_ppm;
+    o.instrument_height_m = st.instrument_height_m;
+    if (st.sigma) {
+      o.station_sigma = Eigen::Vector4d(st.sigma->north_m, st.sigma->east_m, st.sigma->height_m,
+                                        st.sigma->hz_zero_azimuth_arcsec * kPi / 180 / 3600);
+    }
+    o.hz_tolerance_rad = rc.hz_arcsec * kPi / 180 / 3600;
+    o.v_tolerance_rad = rc.v_arcsec * kPi / 180 / 3600;
+    o.distance_tolerance_m = rc.distance_mm * 1e-3;
+    o.k_sigma = rc.k_sigma;
+    report.result = model::checkReferences(set_up, control, *reduced, o);
+  }
+  for (const auto& m : missing) {
+    model::ReferencePointCheck c;
+    c.point = m;
+    c.passed = false;
+    c.why = "prism not found within ±" + fmt(rc.search_rad) + " rad of its predicted direction";
+    report.result.points.push_back(c);
+    report.result.passed = false;
+  }
+  report.error = error;
+  report.passed = error.empty() && report.result.passed;
+  // Back to the sensor's prism, and tracking again.
+  bool tracking = false;
+  if (have_back) {
+    if (auto s = ts.makePositioning(back_hz_rad, back_v_rad); !s) {
+      log::warning(kLog, "reference check: could not turn back to the sensor's prism: " + s.message());
+    }
+  }
+  if (auto s = ts.startTracking(); s) {
+    tracking = true;
+  } else {
+    log::warning(kLog, "reference check: tracking not set up again yet: " + s.message());
+  }
+  report.duration_s = (monotonicNowNs() - t0) * 1e-9;
+  std::string summary;
+  for (const auto& c : report.result.points) {
+    char b[200];
+    std::snprintf(b, sizeof b, "%s%s ΔHz %.1f″ ΔV %.1f″ Δd %.1f mm%s%s", summary.empty() ? "" : "; ", c.point.c_str(),
+                  c.dhz_rad * 180 / kPi * 3600, c.dv_rad * 180 / kPi * 3600, c.dd_m * 1000, c.passed ? "" : ": ",
+                  c.why.c_str());
+    summary += b;
+  }
+  if (report.result.has_shift) {
+    char b[160];
+    std::snprintf(b, sizeof b, "; implied station shift N %.1f E %.1f H %.1f mm, turn %.1f″", report.result.shift[0] * 1000,
+                  report.result.shift[1] * 1000, report.result.shift[2] * 1000, report.result.shift[3] * 180 / kPi * 3600);
+    summary += b;
+  }
+  {
+    std::lock_guard<std::mutex> lock(check_mutex_);
+    ++counts_.checks;
+    if (!report.passed) ++counts_.failed;
+    last_check_ = report;
+    if (!report.passed && report.error.empty()) moved_ = true;
+  }
+  if (report.passed) {
+    log::notice(kLog, "reference check passed in " + fmt(report.duration_s) + " s: " + summary);
+  } else if (!report.error.empty()) {
+    log::warning(kLog, "reference check not completed: " + report.error + (summary.empty() ? "" : "; " + summary) +
+                           " (the set-up is not judged; the next check is due in " + fmt(rc.every_s) + " s)");
+  } else {
+    log::error(kLog, "reference check FAILED (the station moved?) in " + fmt(report.duration_s) + " s: " + summary +
+                         (error.empty() ? "" : "; " + error) + "; poses flagged station_moved until a new set-up is loaded");
+  }
+  checking_ = false;
+  return tracking;
+}
+
 void DeviceInputs::stationThread() {
   devices::GeoComOptions options;
   devices::GeoComTotalStation ts(openLink(config_.total_station), options);
   bool tracking = false;
   MonoNs next_lock_check = 0;
+  const MonoNs check_every_ns =
+      config_.reference_check ? static_cast<MonoNs>(config_.reference_check->every_s * 1e9) : 0;
+  MonoNs next_check = monotonicNowNs() + check_every_ns;
+  bool have_back = false;
+  double back_hz = 0, back_v = 0;  // the sensor's prism's last direction
   auto push = [this](const StationSample& s) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -186,6 +347,13 @@ void DeviceInputs::stationThread() {
   };
   auto errors = [&ts] { return static_cast<std::uint32_t>(ts.errorCount()); };
   while (!stop_) {
+    // Only once the sensor's prism has been tracked: the check must know where to turn back to.
+    if (config_.reference_check && have_back && (check_requested_.exchange(false) || monotonicNowNs() >= next_check)) {
+      tracking = runReferenceCheck(ts, have_back, back_hz, back_v);
+      next_check = monotonicNowNs() + check_every_ns;
+      if (tracking) next_lock_check = monotonicNowNs() + kLockCheckNs;
+      continue;
+    }
     if (!tracking) {
       // B §1.8: LOCK (ATR with it), FineAdjust onto the prism, LockIn, EDM tracking mode, continuous distance.
       Status s = ts.startTracking();
@@ -255,6 +423,9 @@ void DeviceInputs::stationThread() {
     }
     s.locked = true;
     push(s);
+    have_back = true;
+    back_hz = m->hz_rad;
+    back_v = m->v_rad;
     setHealth(station_, {DeviceState::kGood, 0, "locked on the prism"}, errors(), "total station");
     if (t1 >= next_lock_check) {
       next_lock_check = t1 + kLockCheckNs;

@@ -32,6 +32,8 @@ const char* flagName(PoseFlag flag) {
     case kFlagStationNotLocked: return "total_station_not_locked";
     case kFlagInclinometerInvalid: return "inclinometer_invalid";
     case kFlagFusionFailed: return "fusion_failed";
+    case kFlagStationChecking: return "station_checking";
+    case kFlagStationMoved: return "station_moved";
   }
   return "unknown";
 }
@@ -129,7 +131,12 @@ const Pose& Pipeline::process(const SpotSample& spot, std::int64_t utc_ns) {
     flag(kFlagStationNotLocked, "total station not locked on the prism");
   }
   p.stale = !inc.fresh || !sta.fresh;
-  if (p.flags != 0) return p;
+  if (checking_) flag(kFlagStationChecking, "total station away on its reference prisms (reference check)");
+  if (moved_ && moved_invalidates_) flag(kFlagStationMoved, "the station moved: its reference check failed");
+  if (p.flags != 0) {
+    if (moved_) p.flags |= kFlagStationMoved;
+    return p;
+  }
 
   // The directions' σ at the frame time: interpolated readings are averages of two.
   model::SensorModel m = model_;
@@ -148,6 +155,7 @@ const Pose& Pipeline::process(const SpotSample& spot, std::int64_t utc_ns) {
   if (!a.ok()) {
     flag(a.status == model::FusionStatus::kInclinometerInvalid ? kFlagInclinometerInvalid : kFlagFusionFailed,
          model::toString(a.status));
+    if (moved_) p.flags |= kFlagStationMoved;
     return p;
   }
   const Eigen::Vector3d pred2 = predicted_sigma_deg_.cwiseProduct(predicted_sigma_deg_);
@@ -180,8 +188,16 @@ const Pose& Pipeline::process(const SpotSample& spot, std::int64_t utc_ns) {
       p.machine.position_sigma_m = sqrtDiag(pos_cov + s * rot_cov * s.transpose());
     }
   }
+  if (moved_) p.flags |= kFlagStationMoved;  // on_fail: flag — the pose stays valid and says so
   p.valid = true;
   return p;
+}
+
+void Pipeline::setStation(const Eigen::Vector3d& station_nenh_m, double instrument_height_m,
+                          double hz_zero_azimuth_rad) {
+  settings_.station_nenh_m = station_nenh_m;
+  settings_.instrument_height_m = instrument_height_m;
+  settings_.hz_zero_azimuth_rad = hz_zero_azimuth_rad;
 }
 
 }  // namespace tsattitude::daemon

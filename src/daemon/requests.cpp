@@ -10,7 +10,7 @@ namespace tsattitude::daemon {
 
 namespace {
 
-constexpr const char* kRequestList = "(version, status, pose, history, subscribe, unsubscribe)";
+constexpr const char* kRequestList = "(version, status, pose, history, subscribe, unsubscribe, station)";
 
 // At most `max` bytes of `s` for a message, each byte outside printable ASCII shown as '?'.
 std::string printable(std::string_view s, size_t max) {
@@ -77,6 +77,14 @@ Result<ProtocolRequest> parseProtocolRequest(std::string_view text) {
     }
   } else if (name == "unsubscribe") {
     req.kind = RequestKind::kUnsubscribe;
+  } else if (name == "station") {
+    req.kind = RequestKind::kStation;
+    for (const char* key : {"check", "reload"}) {
+      auto f = args.find(key);
+      if (f == args.end() || f->is_null()) continue;
+      if (!f->is_boolean()) return makeError(std::string("station: \"") + key + "\" must be true or false");
+      (std::string(key) == "check" ? req.station_check : req.station_reload) = f->get<bool>();
+    }
   } else {
     return makeError("unknown request '" + printable(name, 64) + "' " + kRequestList);
   }

@@ -36,3 +36,7 @@ add_dependencies(daemon_demo_test tsattituded tsattitude-sim tsattitude)
 tsattitude_add_test(daemon_devices_fault_test SOURCES devices_fault_test.cpp DEPS tsattitude::base
   nlohmann_json::nlohmann_json TIMEOUT 240 LABELS fault RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_devices_fault_test tsattituded tsattitude-sim)
+# The reference check against the virtual sensor with reference prisms (docs/daemon.md "The reference check").
+tsattitude_add_test(daemon_reference_check_test SOURCES reference_check_test.cpp DEPS tsattitude::base
+  nlohmann_json::nlohmann_json TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_reference_check_test tsattituded tsattitude-sim)

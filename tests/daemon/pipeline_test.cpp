@@ -157,3 +157,46 @@ TEST(PipelineTest, PositionCovarianceMatchesNumericDifferences) {
 
 }  // namespace
 }  // namespace tsattitude::daemon
+
+namespace tsattitude::daemon {
+namespace {
+
+// The reference check's states on the poses: checking → station_checking and invalid; moved → station_moved and
+// invalid (on_fail: invalidate) or valid with the flag (on_fail: flag); a new set-up moves the positions.
+TEST(PipelineTest, TheStationStatesFlagThePoses) {
+  Fixture f;
+  SyntheticSensor sensor(f.syn, f.station, f.noise, f.model);
+  Pipeline p(f.settings(), f.model, Eigen::Vector3d::Zero());
+  std::mt19937_64 rng(1);
+  const MonoNs t0 = 5'000'000'000;
+  for (int i = 0; i < 40; ++i) {
+    p.addInclinometer(sensor.inclinometerAt(t0 + i * 20 * kPipeMs, rng));
+    p.addStation(sensor.stationAt(t0 + i * 20 * kPipeMs + 3 * kPipeMs, rng));
+  }
+  auto at = [&](int k) { return p.process(sensor.spotAt(t0 + (50 + 20 * k) * kPipeMs, std::uint64_t(k + 1), rng), 0); };
+  const Pose fine = at(0);
+  ASSERT_TRUE(fine.valid) << fine.reason;
+  EXPECT_EQ(fine.flags, 0u);
+  p.setStationState(true, false, true);
+  const Pose checking = at(1);
+  EXPECT_FALSE(checking.valid);
+  EXPECT_EQ(checking.flags, std::uint32_t(kFlagStationChecking));
+  p.setStationState(false, true, true);
+  const Pose moved = at(2);
+  EXPECT_FALSE(moved.valid);
+  EXPECT_EQ(moved.flags, std::uint32_t(kFlagStationMoved));
+  EXPECT_STREQ(flagName(kFlagStationMoved), "station_moved");
+  p.setStationState(false, true, false);  // on_fail: flag
+  const Pose flagged = at(3);
+  EXPECT_TRUE(flagged.valid) << flagged.reason;
+  EXPECT_EQ(flagged.flags, std::uint32_t(kFlagStationMoved));
+  p.setStationState(false, false, true);
+  p.setStation(Eigen::Vector3d(f.station.north_m + 0.003, f.station.east_m, f.station.height_m),
+               f.station.instrument_height_m, f.station.hz_zero_azimuth_deg / kRadToDeg);
+  const Pose reset = at(4);
+  ASSERT_TRUE(reset.valid);
+  EXPECT_NEAR(reset.body.position_nenh_m[0], sensor.truthAt(t0 + 130 * kPipeMs).prism_nenh_m[0] + 0.003, 1e-6);
+}
+
+}  // namespace
+}  // namespace tsattitude::daemon

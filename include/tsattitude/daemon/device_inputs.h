@@ -9,6 +9,14 @@
 //    TMC_GetSimpleMea in a loop. A reply without a distance (1285: the lock is lost) becomes an unlocked sample
 //    (poses flagged total_station_not_locked) and the lock is re-acquired; MOT_ReadLockStatus is checked every
 //    second as well. After a hang-up the driver reopens the port with backoff and the set-up is done again.
+//  * Reference check (optional `reference_check:`, docs/daemon.md): every every_s, or when requested, the station
+//    thread stops tracking, turns the station to each reference point (AUT_MakePositioning to the direction the
+//    set-up predicts, AUT_FineAdjust, both faces by default), measures it, compares it with the prediction
+//    (model/reference_check.h), turns back to the sensor's prism's last direction and sets up tracking again.
+//    While it runs no station samples are handed on and checking() is true; a failed check sets moved() until
+//    setStation() loads a new set-up. A check waits until the sensor's prism has been tracked once (its direction
+//    is where the station turns back to); reference prisms must lie beyond AUT_FineAdjust's tracking range
+//    (0.08 rad) from the sensor's prism, or the re-lock could take one of them.
 //  * Inclinometer: one poll per reading, as fast as the sensor answers.
 //  * Camera: FrameSource (reconnects by itself after the camera vanishes) → SpotFinder → FrameQueue.
 //
@@ -27,6 +35,7 @@
 #include <cstdint>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -35,6 +44,11 @@
 #include "tsattitude/daemon/frame_queue.h"
 #include "tsattitude/daemon/inputs.h"
 #include "tsattitude/formats/daemon_config.h"
+#include "tsattitude/model/reference_check.h"
+
+namespace tsattitude::devices {
+class GeoComTotalStation;
+}
 
 namespace tsattitude::daemon {
 
@@ -44,6 +58,17 @@ inline constexpr double kMaxSlopeDistanceM = 10000.0;
 // 0.5 m: below every total station's shortest EDM distance on a prism (1.5 m for a TS15); a shorter one is a
 // zero or corrupt reading.
 inline constexpr double kMinSlopeDistanceM = 0.5;
+
+// One reference check's outcome. A point whose prism is not found at its predicted direction fails (the station
+// moved more than the search range). `error`: the instrument failed during the check; such a check is not
+// passed, but it does not judge the set-up (moved() stays as it was).
+struct ReferenceCheckReport {
+  std::int64_t utc_ns = 0;
+  double duration_s = 0;
+  bool passed = false;
+  std::string error;
+  model::ReferenceCheckResult result;
+};
 
 struct DeviceReport {
   DeviceHealth health;
@@ -74,6 +99,18 @@ class DeviceInputs {
   DeviceReport inclinometer() const;
   DeviceReport station() const;
   std::uint64_t droppedSamples() const { return dropped_.load(); }
+
+  // The reference check (any thread).
+  void requestReferenceCheck() { check_requested_ = true; }
+  bool checking() const { return checking_.load(); }
+  bool moved() const { return moved_.load(); }
+  // A new set-up: the checks predict from it, and moved() is cleared.
+  void setStation(const formats::StationConfig& station);
+  struct CheckCounts {
+    std::uint64_t checks = 0, failed = 0;
+  };
+  CheckCounts checkCounts() const;
+  std::optional<ReferenceCheckReport> lastCheck() const;
 
  private:
   // A bounded FIFO of samples (capacity items.size()), under mutex_: a push when full drops the oldest.
@@ -106,6 +143,9 @@ class DeviceInputs {
   };
 
   void stationThread();
+  // Measures the reference points and turns back to (back_hz, back_v) when have_back; returns whether tracking
+  // was set up again.
+  bool runReferenceCheck(devices::GeoComTotalStation& ts, bool have_back, double back_hz_rad, double back_v_rad);
   void inclinometerThread();
   void cameraThread();
   void setHealth(Slot& slot, DeviceHealth health, std::uint32_t errors, const char* who);
@@ -126,6 +166,12 @@ class DeviceInputs {
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;
   std::vector<std::thread> threads_;
+
+  std::atomic<bool> check_requested_{false}, checking_{false}, moved_{false};
+  mutable std::mutex check_mutex_;  // station_set_up_, last_check_, counts_
+  formats::StationConfig station_set_up_;
+  std::optional<ReferenceCheckReport> last_check_;
+  CheckCounts counts_;
 };
 
 }  // namespace tsattitude::daemon

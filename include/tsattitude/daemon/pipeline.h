@@ -26,11 +26,14 @@ enum PoseFlag : std::uint32_t {
   kFlagStationNotLocked = 1u << 3,
   kFlagInclinometerInvalid = 1u << 4,
   kFlagFusionFailed = 1u << 5,
+  kFlagStationChecking = 1u << 6,  // the station is away on its reference prisms: no samples of the sensor
+  kFlagStationMoved = 1u << 7,     // a reference check failed: the set-up no longer holds
 };
 // The flags' names as the protocol writes them, e.g. "inclinometer_stale".
 const char* flagName(PoseFlag flag);
-inline constexpr PoseFlag kAllFlags[] = {kFlagSpotInvalid,      kFlagInclinometerStale,   kFlagStationStale,
-                                         kFlagStationNotLocked, kFlagInclinometerInvalid, kFlagFusionFailed};
+inline constexpr PoseFlag kAllFlags[] = {kFlagSpotInvalid,         kFlagInclinometerStale, kFlagStationStale,
+                                         kFlagStationNotLocked,    kFlagInclinometerInvalid, kFlagFusionFailed,
+                                         kFlagStationChecking,     kFlagStationMoved};
 
 struct FrameAttitude {
   Eigen::Vector3d position_nenh_m = Eigen::Vector3d::Zero();
@@ -86,6 +89,15 @@ class Pipeline {
            const Eigen::Vector3d& predicted_sigma_deg);
 
   void setModel(const model::SensorModel& model, const Eigen::Vector3d& predicted_sigma_deg);
+  // A new station set-up (between two frames).
+  void setStation(const Eigen::Vector3d& station_nenh_m, double instrument_height_m, double hz_zero_azimuth_rad);
+  // The reference check's state for the poses that follow: while checking, poses are flagged station_checking
+  // (and invalid); once moved, station_moved, and invalid too when moved_invalidates.
+  void setStationState(bool checking, bool moved, bool moved_invalidates) {
+    checking_ = checking;
+    moved_ = moved;
+    moved_invalidates_ = moved_invalidates;
+  }
 
   void addInclinometer(const InclinometerSample& s) { inclinometer_.push(s); }
   void addStation(const StationSample& s) { station_.push(s); }
@@ -111,6 +123,7 @@ class Pipeline {
   std::vector<Pose> history_;
   size_t history_head_ = 0, history_size_ = 0;
   std::uint64_t next_seq_ = 1;
+  bool checking_ = false, moved_ = false, moved_invalidates_ = true;
 };
 
 // The prism's position from the station's reading (docs/daemon.md): station point + instrument height +

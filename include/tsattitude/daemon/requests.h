@@ -14,7 +14,7 @@
 
 namespace tsattitude::daemon {
 
-enum class RequestKind { kEmpty, kVersion, kStatus, kPose, kHistory, kSubscribe, kUnsubscribe };
+enum class RequestKind { kEmpty, kVersion, kStatus, kPose, kHistory, kSubscribe, kUnsubscribe, kStation };
 
 inline constexpr double kMaxHistoryRequest = 1e9;  // a larger "n" is taken as this (then capped by what is kept)
 
@@ -23,6 +23,8 @@ struct ProtocolRequest {
   std::uint64_t history_n = 10;            // kHistory: poses wanted, in [1, kMaxHistoryRequest]
   std::optional<double> max_rate_hz;       // kSubscribe: finite and > 0 when given
   std::int64_t min_interval_ns = 0;        // kSubscribe: 1 / max_rate_hz (0 without a limit), at most 1e18
+  bool station_check = false;              // kStation: "check": true starts a reference check now
+  bool station_reload = false;             // kStation: "reload": true re-reads the set-up from the configuration
 };
 
 // An error's message is what the reply's "error" says.
