@@ -56,6 +56,18 @@ station:
   instrument_height_m: 0.0
   hz_zero_azimuth_deg: 0.0   # grid azimuth of the instrument's Hz = 0 (its orientation)
 
+# Optional: check the station against reference prisms (docs/daemon.md "The reference check"): every every_s
+# the station turns to each point, measures it in both faces and compares it with the set-up; a failed check
+# flags every later pose station_moved (invalid, or flag only) until a new set-up is loaded (SIGHUP).
+# reference_check:
+#   every_s: 600
+#   points: [R1, R2]
+#   control: control.csv
+#   faces: 2
+#   search_rad: 0.02
+#   tolerance: {hz_arcsec: 10, v_arcsec: 10, distance_mm: 5, k_sigma: 5}
+#   on_fail: invalidate      # or flag
+
 # Optional: a machine frame on the body (the TBM's), by its mounting rotation and a lever arm.
 # machine:
 #   mounting_ypr_deg: [0.0, 0.0, 0.0]      # machine_from_body as eq-10 yaw, pitch, roll
