@@ -176,6 +176,7 @@ DeviceReport DeviceInputs::station() const {
 void DeviceInputs::setStation(const formats::StationConfig& station) {
   std::lock_guard<std::mutex> lock(check_mutex_);
   station_set_up_ = station;
+  ++set_up_generation_;
   moved_ = false;
 }
 
@@ -195,9 +196,11 @@ bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, bool have_
   checking_ = true;
   const MonoNs t0 = monotonicNowNs();
   formats::StationConfig st;
+  std::uint64_t generation;
   {
     std::lock_guard<std::mutex> lock(check_mutex_);
     st = station_set_up_;
+    generation = set_up_generation_;
   }
   log::info(kLog, "reference check: turning to " + std::to_string(rc.control_points.size()) + " reference point(s)");
   (void)ts.stopTracking();  // TMC_STOP, LOCK off: the telescope turns freely
@@ -313,7 +316,8 @@ bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, bool have_
     ++counts_.checks;
     if (!report.passed) ++counts_.failed;
     last_check_ = report;
-    if (!report.passed && report.error.empty()) moved_ = true;
+    // A set-up loaded while the check ran is not judged by a check of the old one.
+    if (!report.passed && report.error.empty() && generation == set_up_generation_) moved_ = true;
   }
   if (report.passed) {
     log::notice(kLog, "reference check passed in " + fmt(report.duration_s) + " s: " + summary);

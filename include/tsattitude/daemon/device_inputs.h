@@ -168,8 +168,9 @@ class DeviceInputs {
   std::vector<std::thread> threads_;
 
   std::atomic<bool> check_requested_{false}, checking_{false}, moved_{false};
-  mutable std::mutex check_mutex_;  // station_set_up_, last_check_, counts_
+  mutable std::mutex check_mutex_;  // station_set_up_, set_up_generation_, last_check_, counts_
   formats::StationConfig station_set_up_;
+  std::uint64_t set_up_generation_ = 0;
   std::optional<ReferenceCheckReport> last_check_;
   CheckCounts counts_;
 };
