@@ -57,7 +57,7 @@ void expectAgreement(const model::ResectionResult& r, const nlohmann::json& j, d
   const char* names[4] = {"north", "east", "height", "azimuth"};
   for (int i = 0; i < 4; ++i) {
     const double in_sigma = std::fabs(ours[i] - theirs[i]) / sigma[i];
-    std::printf("%s %-8s %.4f sigma\n", what, names[i], in_sigma);
+    std::printf("%s %-8s %.2e sigma\n", what, names[i], in_sigma);
     EXPECT_LT(in_sigma, k) << what << " " << names[i];
   }
 }
