@@ -21,7 +21,9 @@
 //   inclinometer-offset X_DEG Y_DEG | station-override D_M HZ_RAD V_RAD (nan: keep; --motion only) |
 //   station-normal | camera-stop | camera-start | camera-packet-loss RATIO |
 //   at-move N COMMAND (COMMAND when the table accepts its N-th move, before it answers: a fault the client cannot
-//   outrun; a move begins with a position demand on axis 1, the first since start is 1)
+//   outrun; a move begins with a position demand on axis 1, the first since start is 1) |
+//   station-aim PRISM (the operator turns the telescope by hand roughly onto a reference prism) |
+//   station-knock DN_MM DE_MM DH_MM TURN_ARCSEC (the bracket knocked: the instrument moves and turns, cumulatively)
 // --motion (with --bench): the virtual sensor moves by itself along a slow smooth trajectory (sim/bench_motion.h;
 // --motion-amplitude-deg, --motion-period-s); --out then also gets truth-calibration.yaml (the true sensor model,
 // for the daemon) and motion-truth.jsonl, one line per 10 ms: {"mono_ns", "ypr_deg": [yaw, pitch, roll],
@@ -112,6 +114,7 @@ int runDevices(const DevicesArgs& a) {
     }
     config.total_station.measurement_latency_ms = scaledMs(config.total_station.measurement_latency_ms, k);
     config.total_station.fine_adjust_latency_ms = scaledMs(config.total_station.fine_adjust_latency_ms, k);
+    config.total_station.positioning_latency_ms = scaledMs(config.total_station.positioning_latency_ms, k);
     config.inclinometer.latency_ms = scaledMs(config.inclinometer.latency_ms, k);
     // Per-seed noise of each instrument, distinct streams.
     config.total_station.seed = std::uint32_t(a.seed * 3 + 1);
@@ -311,6 +314,16 @@ int runDevices(const DevicesArgs& a) {
       moving->overrideStation(d, hz, v);
     } else if (c == "station-normal" && moving) {
       moving->overrideStation(std::nan(""), std::nan(""), std::nan(""));
+    } else if (c == "station-knock") {
+      const double dn = number(0), de = number(0), dh = number(0), turn = number(0);
+      instruments.totalStation().knock(dn * 1e-3, de * 1e-3, dh * 1e-3, turn * 3.14159265358979323846 / 180 / 3600);
+    } else if (c == "station-aim") {
+      std::string prism;
+      in >> prism;
+      if (!instruments.totalStation().aimAt(prism)) {
+        log::warning("sim", a.control + ": no reference prism '" + prism + "'");
+        return;
+      }
     } else if (c == "camera-stop" && camera) {
       camera->stop();
     } else if (c == "camera-start" && camera) {
