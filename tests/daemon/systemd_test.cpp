@@ -9,6 +9,12 @@
 #include <sys/stat.h>
 #include <sys/un.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <vector>
 
 #include "daemon/daemon_harness.h"
 #include "fakes/run_command.h"
@@ -27,28 +33,64 @@ TEST(SystemdTest, NotifiesReadyStatusWatchdogAndStopping) {
   std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", sock_path.c_str());
   ASSERT_EQ(::bind(sock, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
   ::setenv("NOTIFY_SOCKET", sock_path.c_str(), 1);
-  ::setenv("WATCHDOG_USEC", "400000", 1);  // pings expected every 200 ms
+  constexpr double kWatchdogMs = 400;  // WATCHDOG_USEC: pings expected every 200 ms
+  ::setenv("WATCHDOG_USEC", std::to_string(static_cast<int>(kWatchdogMs * 1000)).c_str(), 1);
   DaemonProcess d(dir, syntheticConfig(kCalibration));
   ::unsetenv("NOTIFY_SOCKET");
   ::unsetenv("WATCHDOG_USEC");
   ASSERT_GT(d.port(), 0) << d.log();
+  // The pings' times are the kernel's arrival stamps (SO_TIMESTAMPNS), not the moments this thread got round to
+  // reading them: a stall of the test only bunches its reads, never the gaps measured.
+  const int on = 1;
+  ASSERT_EQ(::setsockopt(sock, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on), 0);
   bool ready = false, status = false;
-  int watchdogs = 0;
+  std::vector<std::int64_t> pings_ns;  // CLOCK_REALTIME arrival stamps of WATCHDOG=1
+  constexpr size_t kPings = 6;
   const MonoNs t0 = monotonicNowNs();
-  while ((!ready || !status || watchdogs < 3) && monotonicNowNs() - t0 < 20'000'000'000) {
+  while ((!ready || !status || pings_ns.size() < kPings) && monotonicNowNs() - t0 < 20'000'000'000) {
     pollfd p{sock, POLLIN, 0};
     if (::poll(&p, 1, 500) <= 0) continue;
     char buf[4096];
-    const ssize_t n = ::recv(sock, buf, sizeof buf - 1, 0);
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+    iovec iov{buf, sizeof buf - 1};
+    msghdr m{};
+    m.msg_iov = &iov;
+    m.msg_iovlen = 1;
+    m.msg_control = control;
+    m.msg_controllen = sizeof control;
+    const ssize_t n = ::recvmsg(sock, &m, 0);
     if (n <= 0) continue;
     const std::string msg(buf, static_cast<size_t>(n));
     if (msg.find("READY=1") != std::string::npos) ready = true;
     if (msg.find("STATUS=") != std::string::npos) status = true;
-    if (msg.find("WATCHDOG=1") != std::string::npos) ++watchdogs;
+    if (msg.find("WATCHDOG=1") != std::string::npos) {
+      const cmsghdr* c = CMSG_FIRSTHDR(&m);
+      ASSERT_TRUE(c && c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) << "no arrival stamp";
+      timespec ts;
+      std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+      pings_ns.push_back(static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec);
+    }
   }
   EXPECT_TRUE(ready);
   EXPECT_TRUE(status);
-  EXPECT_GE(watchdogs, 3);
+  ASSERT_GE(pings_ns.size(), kPings) << "WATCHDOG=1 pings in 20 s";
+  // Half of WATCHDOG_USEC (200 ms): the median of the 5 gaps within 0.3–0.7 of WATCHDOG_USEC (120–280 ms). Only
+  // the daemon's own scheduling moves a gap: a ping sent d late lengthens the gap before it by d and shortens the
+  // one after; a stall of the daemon lengthens one (its timer keeps its phase and skips what it missed); a step of
+  // the wall clock the stamps are on changes one. The median leaves the band only if 3 of the 5 gaps are off by
+  // 80 ms or more the same way. It fails a daemon pinging at the full WATCHDOG_USEC (systemd would kill it at the
+  // first late ping) or at a quarter of it.
+  std::vector<double> gaps_ms;
+  for (size_t i = 1; i < pings_ns.size(); ++i) gaps_ms.push_back(static_cast<double>(pings_ns[i] - pings_ns[i - 1]) * 1e-6);
+  std::vector<double> sorted = gaps_ms;
+  std::sort(sorted.begin(), sorted.end());
+  const double median_ms = sorted[sorted.size() / 2];
+  std::string all;
+  for (double g : gaps_ms) all += std::to_string(g) + " ";
+  EXPECT_GT(median_ms, 0.3 * kWatchdogMs) << "gaps (ms): " << all;
+  EXPECT_LT(median_ms, 0.7 * kWatchdogMs) << "gaps (ms): " << all;
+  std::printf("watchdog ping gaps (ms): %s(median %.1f; WATCHDOG_USEC %.0f ms)\n", all.c_str(), median_ms,
+              kWatchdogMs);
   EXPECT_EQ(d.terminate(), 0);
   bool stopping = false;
   pollfd p{sock, POLLIN, 0};
