@@ -35,9 +35,15 @@ TEST(DaemonWallClock, StepsForwardAndBackChangeOnlyTheUtcLabel) {
   const char* asan = std::getenv("ASAN_OPTIONS");
   const std::string asan_options = std::string(asan ? asan : "") + (asan ? ":" : "") + "verify_asan_link_order=0";
   ::setenv("ASAN_OPTIONS", asan_options.c_str(), 1);
+  // The frame queue: 64 frames (0.64 s at 100 frames/s, not the default 80 ms that a daemon merely descheduled on a
+  // busy machine overflows), so a drop means the loop was held for 0.6 s. Samples up to 500 ms from a frame still
+  // make it fresh (not the default 100 ms, which a 200 ms deschedule of the loop making the synthetic samples
+  // crosses): a sample timer frozen by the step back (timing on the wall clock, which then stands two hours
+  // behind its deadlines) still makes every pose stale from 0.5 s after the step, the last second of that phase.
   DaemonProcess daemon(dir, "calibration: " + std::string(TSATTITUDE_TEST_DATA_DIR) +
                                 "/bench-seed1/truth-calibration.yaml\nsource: synthetic\n"
-                                "server: {port: 0}\n");
+                                "server: {port: 0}\n"
+                                "alignment: {frame_queue: 64, max_sample_age_ms: 500}\n");
   ::unsetenv("LD_PRELOAD");
   ASSERT_GT(daemon.port(), 0) << daemon.log();
 
@@ -89,7 +95,7 @@ TEST(DaemonWallClock, StepsForwardAndBackChangeOnlyTheUtcLabel) {
 
   auto status = LineClient(daemon.port()).request(R"({"request":"status"})");
   ASSERT_TRUE(status.has_value());
-  EXPECT_EQ((*status)["drops"].get<int>(), 0);
+  EXPECT_EQ((*status)["drops"].get<int>(), 0);  // none of 64 queued frames: the loop never held for 0.6 s
   EXPECT_EQ(daemon.terminate(), 0) << daemon.log();
 }
 
