@@ -6,7 +6,10 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <memory>
+#include <optional>
 #include <set>
+#include <string>
 #include <vector>
 
 #include "daemon/daemon_harness.h"
@@ -33,15 +36,30 @@ daemon::SyntheticSensor truthOf(const std::string& config_path) {
   return daemon::SyntheticSensor(config->synthetic, config->station, config->noise, formats::sensorModel(*cal, noise));
 }
 
-// ISO 8601 UTC ("2026-12-14T22:52:31.114Z") → ns since the epoch.
+// The frame queue between the synthetic camera thread and the event loop: 64 frames (0.64 s at 100 frames/s) rather
+// than the default 8 (80 ms), which a daemon merely descheduled on a busy machine overflows (the camera thread
+// sleeps to absolute deadlines, so after a stall it delivers what it missed at once). A drop then means that the
+// loop itself was held for more than 0.6 s.
+const std::string kAlignment = "alignment: {frame_queue: 64}\n";
+// For tests that need every pose of hundreds valid and fresh: samples up to 500 ms from the frame's time still make
+// a fresh pose (the default 100 ms is crossed whenever the loop, which makes the synthetic inclinometer and station
+// samples, is descheduled for 200 ms); a loop held for over a second still makes stale, invalid poses. At the
+// synthetic motion's fastest (0.05° and 2 mm amplitude over 60 s: 0.0052°/s and 0.21 mm/s) a sample 0.5 s from the
+// frame is off by 0.0026° and 0.1 mm: about the inclinometer's σ (0.0025°) on the few poses of a stall, a tenth of
+// the 1 mm position bound.
+const std::string kAlignmentLenient = "alignment: {frame_queue: 64, max_sample_age_ms: 500}\n";
+
 class DaemonProcessTest : public ::testing::Test {
  protected:
-  void start(const std::string& extra = "", const std::string& calibration = kCalibration) {
+  // Callers: ASSERT_NO_FATAL_FAILURE(start(...)).
+  void start(const std::string& extra = kAlignment, const std::string& calibration = kCalibration) {
     dir_ = tempDir();
     config_path_ = dir_ + "/tsattituded.yaml";
     daemon_ = std::make_unique<DaemonProcess>(dir_, syntheticConfig(calibration, extra));
     ASSERT_GT(daemon_->port(), 0) << "tsattituded did not start:\n" << daemon_->log();
   }
+  // The daemon's status, from a connection of its own.
+  std::optional<nlohmann::json> status() { return LineClient(daemon_->port()).request("status"); }
   // Waits until poses are valid (the instruments' first samples have arrived).
   nlohmann::json waitValidPose(LineClient& c) {
     nlohmann::json pose;
@@ -58,7 +76,7 @@ class DaemonProcessTest : public ::testing::Test {
 };
 
 TEST_F(DaemonProcessTest, AnswersEveryRequest) {
-  start();
+  ASSERT_NO_FATAL_FAILURE(start());
   LineClient c(daemon_->port());
   ASSERT_TRUE(c.connected());
   auto v = c.request(R"({"request":"version"})");
@@ -91,9 +109,14 @@ TEST_F(DaemonProcessTest, AnswersEveryRequest) {
   }
   EXPECT_EQ((*s)["calibration"]["path"], kCalibration);
   EXPECT_EQ((*s)["calibration"]["id"].get<std::string>().rfind("fnv1a64:", 0), 0u);
-  EXPECT_EQ((*s)["drops"], 0);
+  EXPECT_EQ((*s)["drops"], 0);  // none of 64 queued frames: the loop was never held for 0.6 s (kAlignment)
 
-  ASSERT_TRUE(waitFor([&] { return (*c.request("pose"))["pose"]["seq"].get<int>() >= 10; }));
+  std::optional<nlohmann::json> r;
+  ASSERT_TRUE(waitFor([&] {
+    r = c.request("pose");
+    return !r || (*r)["pose"]["seq"].get<int>() >= 10;
+  }));
+  ASSERT_TRUE(r) << "no reply to pose";
   auto h = c.request(R"({"request":"history","n":5})");
   ASSERT_TRUE(h);
   ASSERT_EQ((*h)["poses"].size(), 5u);
@@ -133,7 +156,7 @@ TEST_F(DaemonProcessTest, AnswersEveryRequest) {
 }
 
 TEST_F(DaemonProcessTest, GarbageGetsAnErrorAndTheConnectionStays) {
-  start();
+  ASSERT_NO_FATAL_FAILURE(start());
   LineClient c(daemon_->port());
   for (const char* bad : {"{not json", "[1,2,3]", R"({"no_request":1})", "frobnicate", R"({"request":"history","n":-2})",
                           R"({"request":"subscribe","max_rate_hz":"fast"})", "\x01\x02\xff\xfe"}) {
@@ -148,7 +171,7 @@ TEST_F(DaemonProcessTest, GarbageGetsAnErrorAndTheConnectionStays) {
 }
 
 TEST_F(DaemonProcessTest, OverlongLineGetsAnErrorAndIsClosedOthersUnaffected) {
-  start();
+  ASSERT_NO_FATAL_FAILURE(start());
   LineClient other(daemon_->port());
   ASSERT_TRUE(other.request("version"));
   LineClient c(daemon_->port());
@@ -164,42 +187,69 @@ TEST_F(DaemonProcessTest, OverlongLineGetsAnErrorAndIsClosedOthersUnaffected) {
 }
 
 TEST_F(DaemonProcessTest, NeverReadingClientIsDroppedOthersKeepTheirRate) {
-  start();
+  ASSERT_NO_FATAL_FAILURE(start());
   LineClient reader(daemon_->port());
   waitValidPose(reader);
   ASSERT_TRUE(reader.request(R"({"request":"subscribe"})"));
   // Let the history fill (300 poses ≈ 300 KB), so that a few replies exceed the 256 KiB output limit.
-  ASSERT_TRUE(waitFor([&] { return (*LineClient(daemon_->port()).request("pose"))["pose"]["seq"].get<int>() > 300; }));
+  std::optional<nlohmann::json> r;
+  ASSERT_TRUE(waitFor([&] {
+    r = LineClient(daemon_->port()).request("pose");
+    return !r || (*r)["pose"]["seq"].get<int>() > 300;
+  }));
+  ASSERT_TRUE(r) << "no reply to pose";
   LineClient sink(daemon_->port(), 4096);  // a small receive window, as a stuck client's would soon be
+  ASSERT_TRUE(sink.connected());
+  // The window: from a status before the sink starts to one 2 s later. Its poses counter and last pose's seq come
+  // from one reply, made on the loop between two frames, so the poses made in the window are exactly those numbered
+  // (seq_start, seq_end]: the reader must get every one of them, with no allowance at the edges (it is read on
+  // until it has reached seq_end, however late this thread gets round to it).
+  const auto before = status();
+  ASSERT_TRUE(before && (*before)["last_pose"].is_object());
+  const long poses_start = (*before)["poses"].get<long>(), drops_start = (*before)["drops"].get<long>();
+  const auto seq_start = (*before)["last_pose"]["seq"].get<std::uint64_t>();
   // Subscribe at full rate and ask for history again and again, never reading.
   sink.send(R"({"request":"subscribe"})"
             "\n");
   for (int i = 0; i < 20; ++i) sink.send(R"({"request":"history","n":1000})"
                                           "\n");
   // Meanwhile the reader receives every pose, without a gap in the sequence.
-  std::uint64_t last_seq = 0;
-  int received = 0, gaps = 0;
+  std::uint64_t last_seq = 0, seq_end = ~std::uint64_t{0};
+  long received = 0, gaps = 0, poses_end = 0, drops_end = 0;
+  auto readUntil = [&](auto done) {
+    while (!done()) {
+      auto p = reader.readJson(5);
+      ASSERT_TRUE(p) << "the reading client stalled";
+      if ((*p)["type"] != "pose") continue;
+      const auto seq = (*p)["pose"]["seq"].get<std::uint64_t>();
+      if (last_seq && seq != last_seq + 1) ++gaps;
+      last_seq = seq;
+      if (seq > seq_start && seq <= seq_end) ++received;
+    }
+  };
   const MonoNs t0 = monotonicNowNs();
-  while (monotonicNowNs() - t0 < 2'000'000'000) {
-    auto p = reader.readJson(5);
-    ASSERT_TRUE(p) << "the reading client stalled";
-    if ((*p)["type"] != "pose") continue;
-    const auto seq = (*p)["pose"]["seq"].get<std::uint64_t>();
-    if (last_seq && seq != last_seq + 1) ++gaps;
-    last_seq = seq;
-    ++received;
-  }
-  EXPECT_GT(received, 100);  // 2 s at 100 frames/s, with slack for a busy machine
+  ASSERT_NO_FATAL_FAILURE(readUntil([&] { return monotonicNowNs() - t0 >= 2'000'000'000; }));
+  const auto after = status();
+  ASSERT_TRUE(after);
+  poses_end = (*after)["poses"].get<long>();
+  drops_end = (*after)["drops"].get<long>();
+  seq_end = (*after)["last_pose"]["seq"].get<std::uint64_t>();
+  ASSERT_NO_FATAL_FAILURE(readUntil([&] { return last_seq >= seq_end; }));
+  const long made = poses_end - poses_start;
+  EXPECT_GE(received, made) << "poses the daemon made in the window, seq " << seq_start << " to " << seq_end;
+  EXPECT_GT(made, 0);
   EXPECT_EQ(gaps, 0);
+  // And none was lost before it was made: the frame queue (64 frames) dropped nothing, so the loop was never held
+  // for 0.6 s by the client that does not read.
+  EXPECT_EQ(drops_end - drops_start, 0) << "frames dropped by the daemon's queue";
   EXPECT_TRUE(sink.closedByServer(20));
-  LineClient probe(daemon_->port());
-  auto s = probe.request("status");
+  const auto s = status();
   ASSERT_TRUE(s);
   EXPECT_GE((*s)["clients"]["dropped"].get<int>(), 1);
 }
 
 TEST_F(DaemonProcessTest, MoreClientsThanTheMaximumAreRefusedPolitely) {
-  start();  // max_clients: 4
+  ASSERT_NO_FATAL_FAILURE(start());  // max_clients: 4
   std::vector<std::unique_ptr<LineClient>> clients;
   for (int i = 0; i < 4; ++i) {
     clients.push_back(std::make_unique<LineClient>(daemon_->port()));
@@ -222,7 +272,7 @@ TEST_F(DaemonProcessTest, MoreClientsThanTheMaximumAreRefusedPolitely) {
 }
 
 TEST_F(DaemonProcessTest, ServedPoseMatchesTheSyntheticTruthWithinItsSigma) {
-  start();
+  ASSERT_NO_FATAL_FAILURE(start(kAlignmentLenient));  // every one of 500 poses valid
   const daemon::SyntheticSensor truth = truthOf(config_path_);
   LineClient c(daemon_->port());
   waitValidPose(c);
@@ -262,33 +312,46 @@ TEST_F(DaemonProcessTest, ServedPoseMatchesTheSyntheticTruthWithinItsSigma) {
     EXPECT_LT(rms, 1.25) << "axis " << i;
     std::printf("normalised error rms, axis %d: %.3f over %d poses\n", i, rms, n);
   }
+  // Each position error was checked against its bound above; the largest, as a fraction of it (below 1).
+  EXPECT_LT(worst_position, 1.0);
+  std::printf("largest position error: %.3f of its bound (1 mm + 5 sigma)\n", worst_position);
 }
 
 TEST_F(DaemonProcessTest, SighupWithABadFileKeepsTheModelAndAGoodOneReplacesIt) {
   dir_ = tempDir();
   const std::string cal = dir_ + "-calibration.yaml";
   writeText(cal, readText(kCalibration));
-  start("", cal);
+  ASSERT_NO_FATAL_FAILURE(start(kAlignment, cal));
   LineClient c(daemon_->port());
   waitValidPose(c);
-  const std::string id = (*c.request("status"))["calibration"]["id"];
+  const auto first = c.request("status");
+  ASSERT_TRUE(first);
+  const std::string id = (*first)["calibration"]["id"];
 
   writeText(cal, "format: tsattitude-calibration/1\ncamera: {ax: oops}\n");
   ::kill(daemon_->pid(), SIGHUP);
   nlohmann::json status;
+  bool answered = true;
   ASSERT_TRUE(waitFor([&] {
-    status = *c.request("status");
-    return status["calibration"]["last_reload"].is_object();
+    const auto r = c.request("status");
+    answered = r.has_value();
+    if (answered) status = *r;
+    return !answered || status["calibration"]["last_reload"].is_object();
   }));
+  ASSERT_TRUE(answered) << "no reply to status";
   EXPECT_FALSE(status["calibration"]["last_reload"]["ok"].get<bool>());
   EXPECT_NE(status["calibration"]["last_reload"]["message"].get<std::string>().find("camera.ax"), std::string::npos)
       << status["calibration"].dump();
   EXPECT_EQ(status["calibration"]["id"], id);  // the old model stays
   const auto seq_before = status["last_pose"]["seq"].get<std::uint64_t>();
   EXPECT_TRUE(waitFor([&] {
-    auto p = (*c.request("pose"))["pose"];
+    const auto r = c.request("pose");
+    answered = r.has_value();
+    if (!answered) return true;
+    const auto& p = (*r)["pose"];
     return p["seq"].get<std::uint64_t>() > seq_before && p["valid"].get<bool>();
   }));
+  ASSERT_TRUE(answered) << "no reply to pose";
   EXPECT_NE(daemon_->log().find("calibration reload failed"), std::string::npos);
 
   std::string other = readText(kCalibration);  // a different file: another creation time
@@ -297,16 +360,19 @@ TEST_F(DaemonProcessTest, SighupWithABadFileKeepsTheModelAndAGoodOneReplacesIt) 
   writeText(cal, other);
   ::kill(daemon_->pid(), SIGHUP);
   ASSERT_TRUE(waitFor([&] {
-    status = *c.request("status");
-    return status["calibration"]["last_reload"]["ok"] == true;
+    const auto r = c.request("status");
+    answered = r.has_value();
+    if (answered) status = *r;
+    return !answered || status["calibration"]["last_reload"]["ok"] == true;
   }));
+  ASSERT_TRUE(answered) << "no reply to status";
   EXPECT_NE(status["calibration"]["id"], id);
   EXPECT_EQ(daemon_->terminate(), 0);
   ::unlink(cal.c_str());
 }
 
 TEST_F(DaemonProcessTest, SigtermStopsCleanly) {
-  start();
+  ASSERT_NO_FATAL_FAILURE(start());
   LineClient c(daemon_->port());
   ASSERT_TRUE(c.request("version"));
   ASSERT_TRUE(c.request(R"({"request":"subscribe"})"));
@@ -332,7 +398,7 @@ void checkAtt(const daemon::SyntheticSensor& truth, const nlohmann::json& att, c
 }
 
 TEST_F(DaemonProcessTest, GpspipeReadsAttReports) {
-  start();
+  ASSERT_NO_FATAL_FAILURE(start());
   ASSERT_GT(daemon_->gpsdPort(), 0);
   const daemon::SyntheticSensor truth = truthOf(config_path_);
   LineClient c(daemon_->port());
@@ -370,7 +436,7 @@ TEST_F(DaemonProcessTest, PythonGpsModuleReadsAttReports) {
     if (python.empty() && runCommand(std::string(p) + " -c 'import gps' 2>/dev/null").exit_code == 0) python = p;
   }
   if (python.empty()) GTEST_SKIP() << "no python3 with the gps module (Debian: python3-gps)";
-  start();
+  ASSERT_NO_FATAL_FAILURE(start());
   const daemon::SyntheticSensor truth = truthOf(config_path_);
   LineClient c(daemon_->port());
   const nlohmann::json sigma = waitValidPose(c)["body"]["attitude_sigma_deg"];
@@ -413,7 +479,7 @@ namespace tsattitude::testing {
 namespace {
 
 TEST_F(DaemonProcessTest, ClientsForPeopleShowPoseStatusAndWatch) {
-  start();
+  ASSERT_NO_FATAL_FAILURE(start());
   LineClient c(daemon_->port());
   waitValidPose(c);
   const std::string port = " --port " + std::to_string(daemon_->port());
