@@ -324,7 +324,10 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
   const std::string dir = tempDir();
   SimProcess sim(dir);
   ASSERT_TRUE(sim.ready()) << sim.log();
-  DaemonProcess daemon(dir, sim.daemonConfig("",
+  // The frame queue between the camera thread and the loop: 64 frames (0.64 s at the virtual camera's 100 frames/s),
+  // not the default 8 (80 ms) that a daemon merely descheduled on this busy machine overflows: a drop means that
+  // the loop itself was held for more than 0.6 s.
+  DaemonProcess daemon(dir, sim.daemonConfig("alignment: {frame_queue: 64}\n",
                                              "{port: 0, max_clients: " + std::to_string(kProtocolClients + 8) +
                                                  ", client_buffer_kib: 64}",
                                              "{enabled: true, port: 0, max_clients: " +
