@@ -9,7 +9,9 @@
 // (under the asan preset its leak check runs at that exit).
 //
 // One thread drives every client through epoll with non-blocking sockets, so the test's own scheduling cannot
-// make a client look slow: a well-behaved client is read whenever the kernel has data for it.
+// make a client look slow: a well-behaved client is read whenever the kernel has data for it. That thread can still
+// be descheduled on a busy machine; it records its own longest stall (between the returns of its epoll_wait) and
+// the checks it could break are excused by that much, no more.
 #include <arpa/inet.h>
 #include <dirent.h>
 #include <fcntl.h>
@@ -26,6 +28,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -98,18 +101,21 @@ struct Client {
   bool connected = false;  // the non-blocking connect completed
   bool closed_by_server = false;
   std::string in;
-  // Subscribers and gpsd watchers: what they received during the measured window.
-  long window_lines = 0;
+  // Subscribers: the poses numbered in the measured window (Load::windowSeq) and their bytes; gpsd watchers: the
+  // ATT reports read during it.
+  long window_lines = 0, window_bytes = 0;
   std::uint64_t last_seq = 0;
   long seq_gaps = 0;
-  // Pollers: the outstanding request's send time (0: none).
+  // Pollers: the outstanding request's send time (0: none), and whether it was sent in the measured window.
   double asked_at = 0, next_ask = 0;
+  bool asked_measuring = false;
   long answers = 0, errors = 0;
   double worst_answer_s = 0;
   // Churners: cycles completed, and what this cycle does.
   long cycles = 0;
   int cycle_mode = 0;
   double next_cycle = 0;
+  bool opened_measuring = false;  // this connection was opened in the measured window
 };
 
 class Load {
@@ -129,20 +135,46 @@ class Load {
     open(*clients_.back());
   }
 
-  // Runs the clients until `until_s`; `measuring` turns on the window counters.
-  void run(double until_s, bool measuring) {
+  // Runs the clients until `until_s` (or `done()`); `measuring` turns on the window counters.
+  //
+  // The thread's stalls: a reply that became readable while the thread handled iteration k is read in iteration
+  // k + 1 (one epoll_wait returns every ready client), so the test delays it by at most the two gaps between the
+  // returns k, k + 1, k + 2; the same two gaps bound how long a subscriber goes unread. The largest such pair is
+  // recorded, over the measured run alone (for the answers sent and read in it) and over everything (for drops).
+  void run(double until_s, bool measuring, const std::function<bool()>& done = {}) {
     measuring_ = measuring;
-    epoll_event ev[64];
-    while (nowS() < until_s) {
-      const int n = ::epoll_wait(ep_, ev, 64, 5);
+    std::vector<epoll_event> ev(clients_.size() + 1);
+    double run_last = nowS(), run_prev_gap = 0;
+    while (nowS() < until_s && !(done && done())) {
+      const int n = ::epoll_wait(ep_, ev.data(), static_cast<int>(ev.size()), 5);
+      const double t = nowS();
+      if (last_return_ > 0) {
+        const double gap = t - last_return_;
+        stall_all_ = std::max(stall_all_, prev_gap_ + gap);
+        prev_gap_ = gap;
+      }
+      last_return_ = t;
+      const double run_gap = t - run_last;
+      if (measuring_) stall_measuring_ = std::max(stall_measuring_, run_prev_gap + run_gap);
+      run_prev_gap = run_gap;
+      run_last = t;
       for (int i = 0; i < n; ++i) handle(*static_cast<Client*>(ev[i].data.ptr), ev[i].events);
       timers();
     }
   }
 
+  // Subscribers count the poses numbered (lo, hi]: hi is unknown (the maximum) until the window's end is read.
+  void windowSeq(std::uint64_t lo, std::uint64_t hi) {
+    seq_lo_ = lo;
+    seq_hi_ = hi;
+  }
+  // The test thread's longest stall (s): in the measured run, and in everything since the first run.
+  double stallMeasuring() const { return stall_measuring_; }
+  double stallAll() const { return stall_all_; }
+
   const std::vector<std::unique_ptr<Client>>& clients() const { return clients_; }
   long churnConnects() const { return churn_connects_; }
-  long refused() const { return refused_; }
+  long refused() const { return refused_; }  // of connections opened in the measured window
 
   void closeAll() {
     for (auto& c : clients_) drop(*c);
@@ -162,6 +194,7 @@ class Load {
     const int r = ::connect(c.fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
     ASSERT_TRUE(r == 0 || errno == EINPROGRESS) << std::strerror(errno);
     c.connected = false;
+    c.opened_measuring = measuring_;
     c.in.clear();
     epoll_event e{};
     const bool reads = readsInput(c.kind);
@@ -270,7 +303,10 @@ class Load {
         const std::uint64_t seq = std::strtoull(std::string(l.substr(at + 6, 24)).c_str(), nullptr, 10);
         if (c.last_seq != 0 && seq != c.last_seq + 1) ++c.seq_gaps;
         c.last_seq = seq;
-        if (measuring_) ++c.window_lines;
+        if (seq > seq_lo_ && seq <= seq_hi_) {
+          ++c.window_lines;
+          c.window_bytes += static_cast<long>(l.size()) + 1;
+        }
         return;
       }
       case Kind::kGpsd:
@@ -282,14 +318,17 @@ class Load {
         c.asked_at = 0;
         if (l.find("\"type\":\"pose\"") == std::string_view::npos) {
           ++c.errors;
-        } else if (measuring_) {
+        } else if (measuring_ && c.asked_measuring) {
           ++c.answers;
           c.worst_answer_s = std::max(c.worst_answer_s, took);
         }
         return;
       }
       case Kind::kChurner:
-        if (l.find("too many clients") != std::string_view::npos) ++refused_;
+        // Counted in the measured window only: in the warm-up all 288 connect at once while the first churners
+        // already cycle, and a daemon that lags 100 ms behind closing their old connections (a churner comes back
+        // 100 ms after it left) then has more of them than its 8 spare slots.
+        if (c.opened_measuring && l.find("too many clients") != std::string_view::npos) ++refused_;
         if (c.cycle_mode == 0 && l.find("\"type\":\"version\"") != std::string_view::npos) finishCycle(c);
         if (c.cycle_mode == 2 && l.find("\"type\":\"error\"") != std::string_view::npos) finishCycle(c);
         return;
@@ -306,9 +345,10 @@ class Load {
         continue;
       }
       if (c.kind == Kind::kPoller && c.connected && c.fd >= 0 && c.asked_at == 0 && t >= c.next_ask) {
-        c.asked_at = t;
         c.next_ask = t + 0.05;  // 20 queries a second each
         send(c, "{\"request\":\"pose\"}\n");
+        c.asked_at = nowS();  // once sent: a stall of this thread before the send is not the daemon's
+        c.asked_measuring = measuring_;
       }
     }
   }
@@ -317,6 +357,8 @@ class Load {
   int ep_;
   bool measuring_ = false;
   long churn_connects_ = 0, refused_ = 0;
+  std::uint64_t seq_lo_ = ~std::uint64_t{0}, seq_hi_ = 0;
+  double last_return_ = 0, prev_gap_ = 0, stall_all_ = 0, stall_measuring_ = 0;
   std::vector<std::unique_ptr<Client>> clients_;
 };
 
@@ -366,41 +408,74 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
 
   const double t0 = nowS();
   load.run(t0 + kWarmUpS, false);
-  // What the daemon produced over the window, from its own counters (a separate client, between two runs).
+  // What the daemon produced over the window, from its own counters (a separate client, between two runs): the
+  // poses made, the frames its queue dropped, and the seq of its last pose (from the same reply, made on the loop
+  // between two frames, so the poses made in the window are exactly those numbered (seq_start, seq_end]).
+  struct Counters {
+    long poses = 0, drops = 0;
+    std::uint64_t seq = 0;
+  };
   auto counters = [&] {
     LineClient c(daemon.port());
     auto st = c.request("status");
-    EXPECT_TRUE(st.has_value());
-    return st ? std::make_pair((*st)["poses"].get<long>(), (*st)["drops"].get<long>()) : std::make_pair(0L, 0L);
+    EXPECT_TRUE(st.has_value() && (*st)["last_pose"].is_object());
+    if (!st || !(*st)["last_pose"].is_object()) return Counters{};
+    return Counters{(*st)["poses"].get<long>(), (*st)["drops"].get<long>(),
+                    (*st)["last_pose"]["seq"].get<std::uint64_t>()};
   };
   const long rss_start_kib = residentKib(daemon.pid());
-  const auto [poses_start, drops_start] = counters();
+  const Counters start = counters();
+  load.windowSeq(start.seq, ~std::uint64_t{0});
   const double window_start = nowS();
   load.run(window_start + kRunS, true);
   const double window_s = nowS() - window_start;
-  const auto [poses_end, drops_end] = counters();
+  const Counters end = counters();
   const long rss_end_kib = residentKib(daemon.pid());
+  // The subscribers read on (the load going on, not measured) until each has reached the window's last pose,
+  // however late this thread asked for it: no allowance at the window's edges.
+  load.windowSeq(start.seq, end.seq);
+  auto allReachedEnd = [&] {
+    for (const auto& c : load.clients())
+      if (c->kind == Kind::kSubscriber && c->fd >= 0 && c->last_seq < end.seq) return false;
+    return true;
+  };
+  load.run(nowS() + 20, false, allReachedEnd);
 
-  // Well-behaved subscribers: every pose, none missing, at the camera's rate before the load (a pose a frame). 0.9
-  // of that leaves room for the frame rate of a loaded 2-core machine, not for lost poses: gaps must be zero.
+  // A subscriber the daemon dropped is excused only when this thread itself left the subscribers unread long
+  // enough to fill the daemon's 64 KiB buffer for one at the rate they were sent poses (a lower bound on the time
+  // it takes: the sockets' kernel buffers hold more); otherwise the daemon dropped a client that kept up.
+  double bytes_per_s = 0;
+  for (const auto& c : load.clients())
+    if (c->kind == Kind::kSubscriber) bytes_per_s = std::max(bytes_per_s, c->window_bytes / window_s);
+  const double overflow_s = bytes_per_s > 0 ? 64 * 1024 / bytes_per_s : 1e9;
+  const bool drops_excused = load.stallAll() >= overflow_s;
+  int excused = 0;
+
+  // Well-behaved subscribers: every pose of the window, none missing, and the daemon's frame queue dropped none
+  // (64 frames: the load never held its loop for 0.6 s). The rate itself is the camera's (≈ 0.5 of it at least, or
+  // the virtual sensor stalled: a machine too busy for the test to mean anything).
+  const long produced = end.poses - start.poses;
   long min_sub = 1L << 40;
   for (const auto& c : load.clients()) {
     if (c->kind != Kind::kSubscriber) continue;
-    EXPECT_FALSE(c->closed_by_server) << "subscriber " << c->index << " was dropped";
     EXPECT_EQ(c->seq_gaps, 0) << "subscriber " << c->index << " missed poses";
+    if (c->closed_by_server && drops_excused) {
+      ++excused;
+      continue;
+    }
+    EXPECT_FALSE(c->closed_by_server) << "subscriber " << c->index << " was dropped; this thread stalled "
+                                      << load.stallAll() << " s at most, " << overflow_s << " s would overflow it";
     min_sub = std::min(min_sub, c->window_lines);
   }
-  // Each got every pose the daemon made in the window (up to the few in flight at its two ends), and the daemon's
-  // frame queue dropped none: the load never held its loop up. The rate itself is the camera's (≈ 0.5 of it at
-  // least, or the virtual sensor stalled: a machine too busy for the test to mean anything).
-  const long produced = poses_end - poses_start;
-  EXPECT_GE(min_sub, produced - 10) << "slowest subscriber over " << window_s << " s of " << produced << " poses";
-  EXPECT_EQ(drops_end - drops_start, 0) << "frames dropped by the daemon's queue under the load";
+  EXPECT_GE(min_sub, produced) << "slowest subscriber over " << window_s << " s of " << produced << " poses (seq "
+                               << start.seq << " to " << end.seq << ")";
+  EXPECT_EQ(end.drops - start.drops, 0) << "frames dropped by the daemon's queue under the load";
   EXPECT_GE(static_cast<double>(produced), 0.5 * frame_rate_hz * window_s)
       << "the camera gave " << frame_rate_hz << " frames/s before the load";
 
   // Pollers: every query answered with a pose, promptly (1 s: far beyond the daemon's sub-millisecond replies, it
-  // fails only if a stalled client held the loop).
+  // fails only if a stalled client held the loop), beyond what this thread's own stalls added to the wait
+  // (normally milliseconds: a daemon that stalls for seconds still fails).
   long answers = 0;
   double worst = 0;
   for (const auto& c : load.clients()) {
@@ -411,7 +486,7 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
     worst = std::max(worst, c->worst_answer_s);
   }
   EXPECT_GE(answers, static_cast<long>(0.5 * kCountPollers * 20 * window_s));
-  EXPECT_LT(worst, 1.0);
+  EXPECT_LT(worst, 1.0 + load.stallMeasuring()) << "this thread stalled " << load.stallMeasuring() << " s at most";
 
   // gpsd watchers: ATT at the configured rate, as the poses allow it: the first pose after each 1/rate_hz, so one
   // report per (1/rate_hz + a frame period) at worst; 0.85 of that.
@@ -423,7 +498,7 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
     }
   }
 
-  // Connect-and-vanish: every cycle served, never refused (the maximum leaves room for them).
+  // Connect-and-vanish: every cycle served, never refused in the window (the maximum leaves room for them).
   EXPECT_GE(load.churnConnects(), static_cast<long>(kCountChurners * window_s));  // ≥ 1 a second each
   EXPECT_EQ(load.refused(), 0);
 
@@ -434,7 +509,7 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
     LineClient probe(daemon.port());
     const auto status = probe.request("{\"request\":\"status\"}");
     ASSERT_TRUE(status.has_value());
-    EXPECT_EQ((*status)["clients"]["dropped"].get<int>(), kCountSlowReaders);
+    EXPECT_EQ((*status)["clients"]["dropped"].get<int>(), kCountSlowReaders + excused);
   }
   for (const auto& c : load.clients()) {
     if (c->kind == Kind::kSlowReader) {
@@ -454,10 +529,13 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
     if (c->kind == Kind::kGpsd) min_gpsd = std::min(min_gpsd, c->window_lines);
   std::printf(
       "over %.1f s: %ld poses made (%.1f/s; %.1f frames/s before the load), slowest subscriber %.1f poses/s (no gaps); %ld pose queries, slowest answer %.1f ms; slowest gpsd "
-      "watcher %.1f ATT/s; %ld connect-and-vanish cycles; daemon RSS %ld KiB after warm-up, %ld KiB at the end\n",
+      "watcher %.1f ATT/s; %ld connect-and-vanish cycles; daemon RSS %ld KiB after warm-up, %ld KiB at the end; "
+      "test thread stalled %.0f ms at most (%.0f ms in the window; %.0f ms would overflow a subscriber), %d "
+      "subscribers dropped and excused\n",
       window_s, produced, static_cast<double>(produced) / window_s, frame_rate_hz,
       static_cast<double>(min_sub) / window_s, answers, worst * 1e3,
-      static_cast<double>(min_gpsd) / window_s, load.churnConnects(), rss_start_kib, rss_end_kib);
+      static_cast<double>(min_gpsd) / window_s, load.churnConnects(), rss_start_kib, rss_end_kib,
+      load.stallAll() * 1e3, load.stallMeasuring() * 1e3, overflow_s * 1e3, excused);
   if (!kSanitized) {
     EXPECT_LT(rss_end_kib - rss_start_kib, 8 * 1024);
   }
@@ -471,7 +549,7 @@ TEST(DaemonLoad, KeepsItsRateToWellBehavedClientsAmong288) {
   LineClient after(daemon.port());
   const auto status = after.request("{\"request\":\"status\"}");
   ASSERT_TRUE(status.has_value());
-  EXPECT_EQ((*status)["clients"]["dropped"].get<int>(), kCountSlowReaders);
+  EXPECT_EQ((*status)["clients"]["dropped"].get<int>(), kCountSlowReaders + excused);
   EXPECT_EQ(daemon.terminate(), 0) << daemon.log();
 }
 
