@@ -222,6 +222,11 @@ int runDevices(const DevicesArgs& a) {
     j["camera_serial"] = camera->config().serial;
     j["truth"] = truth_path;
     j["time_scale"] = a.time_scale;
+    // When the instruments measure (docs/daemon.md "Timing"): the station and the inclinometer take their reading
+    // when a request arrives; the camera stamps a frame with the host's wall clock as its exposure ends.
+    j["instrument_timing"] = "request";
+    j["camera_clock"] = "realtime";
+    j["camera_marks"] = "exposure_end";
     j["seed"] = a.seed;
     if (moving) {
       j["motion_truth"] = motion_truth_path;

@@ -13,8 +13,12 @@
 // (normal approximation of Poisson above 30 e⁻), so rendering keeps up with ≥ 100 fps at 1280×1024.
 // Pixel coordinates follow docs/math.md: the centre of the top-left pixel is (0, 0).
 //
-// Truth: SpotTruth comes from a caller function of the frame's render time (CLOCK_MONOTONIC ns), called on the
-// fake camera's own thread; the bench physics supplies beam_in_camera → pixel through the camera model there.
+// Truth: SpotTruth comes from a caller function of the frame's exposure midpoint (CLOCK_MONOTONIC ns), called on
+// the fake camera's own thread; the bench physics supplies beam_in_camera → pixel through the camera model there.
+// The model of time: a frame is rendered (read out) when Aravis's fake camera asks for it, which is when its
+// exposure ends; the fake camera stamps it then (its GigE Vision timestamp: the host's wall clock, µs), so the
+// exposure's midpoint is the render time less half the exposure, and that is the instant the spot is drawn for
+// (the motion within one exposure is far below the centroid's noise).
 // rendered(frame_id) gives back what was drawn into the frame with that GigE Vision block id, for tests that
 // compare the received centroid with the truth (the last kHistory frames are kept).
 //
@@ -59,7 +63,8 @@ struct SimCameraConfig {
 
 struct RenderedFrame {
   std::uint64_t frame_id = 0;  // GigE Vision block id the frame went out with
-  MonoNs render_time_ns = 0;
+  MonoNs render_time_ns = 0;        // read-out: the exposure's end
+  MonoNs exposure_mid_ns = 0;       // the instant the truth was taken for
   std::optional<SpotTruth> truth;  // what was drawn (none: no spot in this frame)
   double exposure_us = 0.0;
   int gain_raw = 0;
@@ -70,7 +75,7 @@ struct RenderedFrame {
 
 class SimCamera {
  public:
-  using TruthFunction = std::function<std::optional<SpotTruth>(MonoNs render_time_ns)>;
+  using TruthFunction = std::function<std::optional<SpotTruth>(MonoNs exposure_mid_ns)>;
   static constexpr int kHistory = 256;
 
   static Result<std::unique_ptr<SimCamera>> create(SimCameraConfig config, TruthFunction truth);

@@ -116,7 +116,8 @@ struct SimCamera::Impl {
     std::memcpy(data, bank[b].data(), bank[b].size());
     int saturated = bank_saturated[b];
 
-    std::optional<SpotTruth> spot = truth ? truth(now) : std::nullopt;
+    const MonoNs exposure_mid = now - static_cast<MonoNs>(exposure_time_us) * 500;  // (exposure µs / 2, in ns)
+    std::optional<SpotTruth> spot = truth ? truth(exposure_mid) : std::nullopt;
     if (spot) {
       // The window around the spot gets fresh noise from the shared renderer (sim/spot_render.h), in DN.
       const double half = config.window_sigmas * spot->sigma_px;
@@ -155,6 +156,7 @@ struct SimCamera::Impl {
       RenderedFrame& r = history[id % kHistory];
       r.frame_id = id;
       r.render_time_ns = now;
+      r.exposure_mid_ns = exposure_mid;
       r.truth = spot;
       r.exposure_us = exposure_time_us;
       r.gain_raw = static_cast<int>(gain_raw);
