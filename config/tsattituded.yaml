@@ -16,10 +16,23 @@ source: devices
 devices:
   # Leica GeoCOM: the daemon switches LOCK (and ATR) on, finds the prism (FineAdjust, LockIn), starts continuous
   # distance tracking, and re-acquires the prism when the lock is lost.
-  total_station: {port: /dev/ttyUSB0, protocol: geocom, baud: 19200}
+  # timing (optional, docs/daemon.md "Timing"): when a reading was measured: at the request, the midpoint of
+  # request and reply (the default) or the reply, plus a measured fixed latency_ms; sigma_ms its 1σ (default: at
+  # the midpoint the round trip / √12, else 1 ms). Measure them on the real sensor as docs/daemon.md says.
+  total_station:
+    port: /dev/ttyUSB0
+    protocol: geocom
+    baud: 19200
+    timing: {at: midpoint, latency_ms: 0}
   inclinometer: {port: /dev/ttyUSB1, protocol: jewell-ascii, baud: 9600}  # jewell-ascii | bcd68 | nivel
   # aravis:NAME (device id, serial or IPv4 address) | v4l2:/dev/video0 | replay:DIR
-  camera: {source: "aravis:TS-attitude-camera"}
+  # timing (optional): clock: free (the camera's own oscillator, mapped onto the host's clock with a tracked offset
+  # and drift; the default) | realtime (the camera is PTP-synchronised to the host's wall clock) | none (the host's
+  # completion time less the transfer); marks: exposure_end | exposure_start (what the camera's timestamp marks);
+  # link_mbps: the link a frame crosses (transfer = bytes / link); latency_ms: a measured fixed delay; sigma_ms.
+  camera:
+    source: "aravis:TS-attitude-camera"
+    timing: {clock: free, marks: exposure_end, link_mbps: 1000, latency_ms: 0, sigma_ms: 0.2}
 
 # Only with source: synthetic.
 synthetic:

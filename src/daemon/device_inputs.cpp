@@ -1,4 +1,5 @@
 #include "tsattitude/daemon/device_inputs.h"
+#include "tsattitude/daemon/sample_timing.h"
 
 #include <sys/eventfd.h>
 #include <unistd.h>
@@ -428,7 +429,9 @@ void DeviceInputs::stationThread() {
       continue;
     }
     StationSample s;
-    s.t_ns = t0 + (t1 - t0) / 2;
+    const Stamp at = polledStamp(config_.total_station.timing, t0, t1);
+    s.t_ns = at.t_ns;
+    s.sigma_t_ns = at.sigma_ns;
     s.hz_rad = m->hz_rad;
     s.v_rad = m->v_rad;
     s.slope_distance_m = m->slope_distance_m;
@@ -506,7 +509,9 @@ void DeviceInputs::inclinometerThread() {
       continue;
     }
     InclinometerSample s;
-    s.t_ns = t0 + (t1 - t0) / 2;
+    const Stamp at = polledStamp(config_.inclinometer.timing, t0, t1);
+    s.t_ns = at.t_ns;
+    s.sigma_t_ns = at.sigma_ns;
     s.eta_rad = r->x_rad;
     s.mu_rad = r->y_rad;
     s.source = inclinometer_source_.c_str();
@@ -524,7 +529,8 @@ void DeviceInputs::cameraThread() {
   spot::SpotFinderConfig fc;
   spot::SpotFinder finder(fc);
   std::unique_ptr<camera::FrameSource> source;
-  double half_exposure_ns = 0;
+  double exposure_ns = 0;
+  DeviceClockMapper device_clock;
   MonoNs last_frame_ns = 0;
   std::uint64_t seq = 0;
   std::uint32_t errors = 0;
@@ -546,7 +552,8 @@ void DeviceInputs::cameraThread() {
       }
       source = std::move(*opened);
       auto exposure = source->exposureUs();
-      half_exposure_ns = exposure ? *exposure * 500.0 : 0.0;
+      exposure_ns = exposure ? *exposure * 1000.0 : 0.0;
+      device_clock.reset();  // a reconnected camera may have restarted its clock
       last_frame_ns = monotonicNowNs();
       finder.reset();
       std::lock_guard<std::mutex> lock(mutex_);
@@ -574,7 +581,15 @@ void DeviceInputs::cameraThread() {
     const spot::SpotResult r = finder.find(frame.view());
     SpotSample s;
     s.frame_seq = ++seq;
-    s.t_ns = frame.host_timestamp_ns - static_cast<MonoNs>(half_exposure_ns);
+    FrameTimingInput timing;
+    timing.device_timestamp_ns = frame.device_timestamp_ns;
+    timing.host_completion_ns = frame.host_timestamp_ns;
+    timing.exposure_ns = exposure_ns;
+    timing.payload_bytes = frame.stride_bytes * static_cast<std::size_t>(frame.height);
+    timing.realtime_minus_mono_ns = wallNowNs() - monotonicNowNs();
+    const Stamp at = exposureMidpoint(config_.camera.timing, timing, device_clock);
+    s.t_ns = at.t_ns;
+    s.sigma_t_ns = at.sigma_ns;
     s.valid = r.valid();
     if (s.valid) {
       s.u_px = r.u_px;

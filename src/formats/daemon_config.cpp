@@ -146,9 +146,28 @@ std::string resolve(const std::string& base_dir, const std::string& path) {
   return base_dir + "/" + path;
 }
 
+void sampleTiming(Reader& rd, const YAML::Node& n, const std::string& field, SampleTiming* t) {
+  if (!rd.section(n, field, {"at", "latency_ms", "sigma_ms"})) return;
+  rd.text(n, field, "at", &t->at);
+  rd.oneOf(n, field, "at", t->at, {"request", "midpoint", "reply"});
+  rd.number(n, field, "latency_ms", &t->latency_ms, -1000, 1000);
+  rd.number(n, field, "sigma_ms", &t->sigma_ms, 0, 1000);
+}
+
+void cameraTiming(Reader& rd, const YAML::Node& n, const std::string& field, CameraTiming* t) {
+  if (!rd.section(n, field, {"clock", "marks", "link_mbps", "latency_ms", "sigma_ms"})) return;
+  rd.text(n, field, "clock", &t->clock);
+  rd.oneOf(n, field, "clock", t->clock, {"free", "realtime", "none"});
+  rd.text(n, field, "marks", &t->marks);
+  rd.oneOf(n, field, "marks", t->marks, {"exposure_end", "exposure_start"});
+  rd.number(n, field, "link_mbps", &t->link_mbps, 1, 1e6);
+  rd.number(n, field, "latency_ms", &t->latency_ms, -1000, 1000);
+  rd.number(n, field, "sigma_ms", &t->sigma_ms, 0, 1000);
+}
+
 void serialDevice(Reader& rd, const YAML::Node& n, const std::string& field, SerialDeviceConfig* d,
                   std::initializer_list<const char*> protocols) {
-  if (!rd.section(n, field, {"port", "protocol", "baud"})) {
+  if (!rd.section(n, field, {"port", "protocol", "baud", "timing"})) {
     if (!rd.failed()) rd.fail(n, field, "missing (source: devices needs port, protocol and baud)");
     return;
   }
@@ -160,6 +179,7 @@ void serialDevice(Reader& rd, const YAML::Node& n, const std::string& field, Ser
   if (d->protocol.empty()) return rd.fail(n, field + ".protocol", "missing");
   if (d->baud == 0) return rd.fail(n, field + ".baud", "missing");
   rd.oneOf(n, field, "protocol", d->protocol, protocols);
+  sampleTiming(rd, n["timing"], field + ".timing", &d->timing);
 }
 
 void stationMap(Reader& rd, const YAML::Node& st, StationConfig* out) {
@@ -273,7 +293,7 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
     serialDevice(rd, devices["inclinometer"], "devices.inclinometer", &c.inclinometer,
                  {"jewell-ascii", "bcd68", "nivel"});
     const YAML::Node cam = devices["camera"];
-    if (!rd.section(cam, "devices.camera", {"source"})) {
+    if (!rd.section(cam, "devices.camera", {"source", "timing"})) {
       if (!rd.failed()) rd.fail(devices, "devices.camera", "missing");
     }
     rd.text(cam, "devices.camera", "source", &c.camera.source);
@@ -288,6 +308,7 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
         rd.oneOf(cam, "devices.camera", "source", kind, {"aravis", "v4l2", "replay"});
       }
     }
+    cameraTiming(rd, cam["timing"], "devices.camera.timing", &c.camera.timing);
   }
 
   const YAML::Node syn = root["synthetic"];

@@ -20,21 +20,24 @@ struct SpotSample {
   double sigma_u_px = 0, sigma_v_px = 0;
   bool valid = false;
   const char* reason = "";  // why not valid; a string with static lifetime
+  double sigma_t_ns = 0;    // t_ns's 1σ (sample_timing.h)
 };
 
 struct InclinometerSample {
-  MonoNs t_ns = 0;
+  MonoNs t_ns = 0;         // when the reading was measured (sample_timing.h)
   double eta_rad = 0, mu_rad = 0;
   const char* source = "";  // e.g. "jewell-ascii:/dev/ttyUSB1", "synthetic"; static lifetime
   std::uint32_t error_count = 0;  // the driver's parse/transport errors so far
+  double sigma_t_ns = 0;          // t_ns's 1σ (sample_timing.h)
 };
 
 struct StationSample {
-  MonoNs t_ns = 0;
+  MonoNs t_ns = 0;         // when the reading was measured (sample_timing.h)
   double hz_rad = 0, v_rad = 0, slope_distance_m = 0;
   bool locked = false;  // ATR lock on the prism; an unlocked sample is not used
   const char* source = "";
   std::uint32_t error_count = 0;
+  double sigma_t_ns = 0;  // t_ns's 1σ (sample_timing.h)
 };
 
 enum class DeviceState { kNotConnected, kNoData, kOutOfRange, kDeviceError, kGood };

@@ -15,14 +15,39 @@
 
 namespace tsattitude::formats {
 
+// When a polled instrument's reading was measured (docs/daemon.md "Timing"): at the request, at the midpoint of
+// request and reply (the default: what is known without measuring), or at the reply; plus a measured fixed
+// latency_ms. sigma_ms: the 1σ of that instant (< 0: at the midpoint the round trip / √12, the spread of a uniform
+// instant in it; at the request or the reply 1 ms, until measured).
+struct SampleTiming {
+  std::string at = "midpoint";  // request | midpoint | reply
+  double latency_ms = 0;
+  double sigma_ms = -1;
+};
+
 struct SerialDeviceConfig {
   std::string port;      // e.g. /dev/ttyUSB0
   std::string protocol;  // total station: geocom; inclinometer: jewell-ascii | bcd68 | nivel
   int baud = 0;
+  SampleTiming timing;
+};
+
+// How a frame's exposure midpoint is found (docs/daemon.md "Timing"). clock: the device's timestamp is on
+// `free` (its own oscillator: mapped onto the host's monotonic clock by a tracked offset and drift), `realtime`
+// (the host's wall clock, as a PTP-synchronised camera or Aravis's fake camera), or `none` (not used: the host's
+// completion time less the transfer). marks: what the device timestamp marks. link_mbps: the link a frame's bytes
+// cross (its transfer time = payload / link). latency_ms: a measured fixed delay not otherwise known (subtracted).
+struct CameraTiming {
+  std::string clock = "free";         // free | realtime | none
+  std::string marks = "exposure_end";  // exposure_end | exposure_start
+  double link_mbps = 1000;
+  double latency_ms = 0;
+  double sigma_ms = 0.2;
 };
 
 struct CameraConfig {
   std::string source;  // "aravis:NAME" | "v4l2:/dev/video0" | "replay:DIR"
+  CameraTiming timing;
 };
 
 // The virtual sensor built into the daemon for self-tests and benchmarks: a known true pose moving slowly,
