@@ -10,6 +10,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <deque>
 #include <csignal>
 #include <cstdio>
 #include <map>
@@ -110,6 +111,8 @@ struct DeviceRecord {
 };
 
 constexpr int kDeviceStopBudgetMs = 1000;
+// Frames waiting for instrument samples: beyond this many (0.64 s at 100 fps) the oldest is measured anyway.
+constexpr size_t kMaxWaitingFrames = 64;
 DeviceInputs* g_devices_left_behind = nullptr;
 
 }  // namespace
@@ -162,6 +165,9 @@ struct Daemon::Impl {
   nlohmann::json stationJson() const;
   nlohmann::json last_station_reload = nullptr;
   void onFrames();
+  void processWaiting();
+  void processFrame(const SpotSample& s);
+  std::deque<SpotSample> waiting;  // frames waiting for the instrument samples after them (processWaiting)
   void publish(const Pose& pose);
   void onProtocolLine(ClientId id, std::string_view text);
   void onGpsdLine(ClientId id, std::string_view text);
@@ -319,6 +325,7 @@ Status Daemon::Impl::init() {
             station.last_sample_ns = t.t_ns;
             ++station.samples;
           });
+      processWaiting();  // frames that these samples now bracket
     });
     if (!s) return s;
     syncDeviceHealth();
@@ -507,7 +514,28 @@ nlohmann::json Daemon::Impl::stationJson() const {
 
 void Daemon::Impl::onFrames() {
   SpotSample s;
-  while (queue->pop(&s)) {
+  while (queue->pop(&s)) waiting.push_back(s);
+  processWaiting();
+}
+
+// A frame is measured once both instruments have a sample from after its exposure (so that their readings are
+// interpolated to its instant, never taken from an older sample while the sensor moves), or once it is
+// max_sample_age old (then with what there is: the pose says so, stale or with the age in its σ), in order.
+void Daemon::Impl::processWaiting() {
+  const MonoNs hold_ns = static_cast<MonoNs>(config.max_sample_age_ms * 1e6);
+  while (!waiting.empty()) {
+    const SpotSample& f = waiting.front();
+    const InclinometerSample* i = pipeline->inclinometerSamples().latest();
+    const StationSample* t = pipeline->stationSamples().latest();
+    const bool bracketed = i && t && i->t_ns >= f.t_ns && t->t_ns >= f.t_ns;
+    if (!bracketed && monotonicNowNs() - f.t_ns < hold_ns && waiting.size() < kMaxWaitingFrames) return;
+    processFrame(f);
+    waiting.pop_front();
+  }
+}
+
+void Daemon::Impl::processFrame(const SpotSample& s) {
+  {
     const MonoNs now = monotonicNowNs();
     const std::int64_t utc = wallNowNs() - (now - s.t_ns);
     camera.last_sample_ns = s.t_ns;

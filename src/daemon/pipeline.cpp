@@ -85,6 +85,15 @@ void Pipeline::setModel(const model::SensorModel& model, const Eigen::Vector3d& 
   spot_sigma_rad_ = std::sqrt(std::max(0.0, model.sigma_beam_rad * model.sigma_beam_rad - st * st));
 }
 
+const Pose* Pipeline::rateReference(MonoNs t_ns) const {
+  for (size_t i = 1; i < history_size_; ++i) {
+    const Pose& q = recent(i);
+    if (q.t_ns < t_ns - 1'000'000'000) return nullptr;
+    if (q.valid && q.t_ns <= t_ns - 150'000'000) return &q;
+  }
+  return nullptr;
+}
+
 const Pose& Pipeline::recent(size_t i) const {
   const size_t n = history_.size();
   return history_[(history_head_ + n - 1 - i) % n];
@@ -163,6 +172,24 @@ const Pose& Pipeline::process(const SpotSample& spot, std::int64_t utc_ns) {
   p.body.ypr_sigma_deg = ((sqrtDiag(a.ypr_covariance) * kRadToDeg).cwiseProduct(sqrtDiag(a.ypr_covariance) * kRadToDeg) +
                           pred2)
                              .cwiseSqrt();
+  // Timing (docs/math.md "Timing in the σ"): an input whose instant is known to σ_t moves an angle by its rate
+  // times σ_t. Yaw follows the spot and the station's Hz, pitch and roll the inclinometer (and the spot); the rates
+  // come from the poses of the last second.
+  if (const Pose* ref = rateReference(p.t_ns)) {
+    const double dt = static_cast<double>(p.t_ns - ref->t_ns) * 1e-9;
+    // A reading taken from the nearest sample, not interpolated, is off by its age as well.
+    const double age_sta = sta.interpolated ? 0.0 : static_cast<double>(sta.age_ns) * 1e-9;
+    const double age_inc = inc.interpolated ? 0.0 : static_cast<double>(inc.age_ns) * 1e-9;
+    const double t_cam = spot.sigma_t_ns * 1e-9, t_sta = std::hypot(station_sigma_t_ns_ * 1e-9, age_sta),
+                 t_inc = std::hypot(inclinometer_sigma_t_ns_ * 1e-9, age_inc);
+    const Eigen::Vector3d st2(t_cam * t_cam + t_sta * t_sta, t_cam * t_cam + t_inc * t_inc,
+                              t_cam * t_cam + t_inc * t_inc);
+    for (int k = 0; k < 3; ++k) {
+      const double rate = std::remainder(p.body.ypr_deg[k] - ref->body.ypr_deg[k], 360.0) / dt;  // deg/s
+      p.body.ypr_rate_deg_s[k] = rate;
+      p.body.ypr_sigma_deg[k] = std::sqrt(p.body.ypr_sigma_deg[k] * p.body.ypr_sigma_deg[k] + rate * rate * st2[k]);
+    }
+  }
   const double d_sigma =
       (settings_.distance_sigma_m + settings_.distance_sigma_ppm * 1e-6 * sta.slope_distance_m) * sta.sigma_scale;
   Eigen::Matrix3d pos_cov;

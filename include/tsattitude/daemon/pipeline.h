@@ -40,6 +40,7 @@ struct FrameAttitude {
   Eigen::Vector3d position_sigma_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d ypr_deg = Eigen::Vector3d::Zero();  // yaw, pitch, roll
   Eigen::Vector3d ypr_sigma_deg = Eigen::Vector3d::Zero();
+  Eigen::Vector3d ypr_rate_deg_s = Eigen::Vector3d::Zero();  // from the poses of the last second (body only)
 };
 
 struct Pose {
@@ -99,8 +100,14 @@ class Pipeline {
     moved_invalidates_ = moved_invalidates;
   }
 
-  void addInclinometer(const InclinometerSample& s) { inclinometer_.push(s); }
-  void addStation(const StationSample& s) { station_.push(s); }
+  void addInclinometer(const InclinometerSample& s) {
+    inclinometer_.push(s);
+    inclinometer_sigma_t_ns_ = s.sigma_t_ns;
+  }
+  void addStation(const StationSample& s) {
+    station_.push(s);
+    station_sigma_t_ns_ = s.sigma_t_ns;
+  }
   const SampleBuffer<InclinometerSample>& inclinometerSamples() const { return inclinometer_; }
   const SampleBuffer<StationSample>& stationSamples() const { return station_; }
 
@@ -118,8 +125,11 @@ class Pipeline {
   model::SensorModel model_;
   double spot_sigma_rad_ = 0;  // the spot's part of the model's beam σ
   Eigen::Vector3d predicted_sigma_deg_ = Eigen::Vector3d::Zero();
+  // The newest valid pose 0.15 s to 1 s before t_ns (the rates' reference), or null.
+  const Pose* rateReference(MonoNs t_ns) const;
   SampleBuffer<InclinometerSample> inclinometer_;
   SampleBuffer<StationSample> station_;
+  double inclinometer_sigma_t_ns_ = 0, station_sigma_t_ns_ = 0;
   std::vector<Pose> history_;
   size_t history_head_ = 0, history_size_ = 0;
   std::uint64_t next_seq_ = 1;
