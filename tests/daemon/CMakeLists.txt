@@ -40,3 +40,6 @@ add_dependencies(daemon_devices_fault_test tsattituded tsattitude-sim)
 tsattitude_add_test(daemon_reference_check_test SOURCES reference_check_test.cpp DEPS tsattitude::base
   nlohmann_json::nlohmann_json TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_reference_check_test tsattituded tsattitude-sim)
+tsattitude_add_test(daemon_timing_test SOURCES timing_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
+  TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_timing_test tsattituded tsattitude-sim)
