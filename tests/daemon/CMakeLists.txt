@@ -1,5 +1,5 @@
 tsattitude_add_test(daemon_test
-  SOURCES alignment_test.cpp config_test.cpp event_loop_test.cpp pipeline_test.cpp
+  SOURCES alignment_test.cpp config_test.cpp event_loop_test.cpp pipeline_test.cpp sample_timing_test.cpp
   DEPS tsattitude::daemon tsattitude::formats THREADED)
 # tsattituded as a process on loopback: the protocol, limits, truth, gpsd clients, signals.
 tsattitude_add_test(daemon_process_test SOURCES daemon_process_test.cpp
@@ -40,3 +40,6 @@ add_dependencies(daemon_devices_fault_test tsattituded tsattitude-sim)
 tsattitude_add_test(daemon_reference_check_test SOURCES reference_check_test.cpp DEPS tsattitude::base
   nlohmann_json::nlohmann_json TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_reference_check_test tsattituded tsattitude-sim)
+tsattitude_add_test(daemon_timing_test SOURCES timing_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
+  TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_timing_test tsattituded tsattitude-sim)
