@@ -229,8 +229,9 @@ class DevicesFault : public ::testing::Test {
 };
 
 TEST_F(DevicesFault, TotalStationUnpluggedAndBack) {
-  // Unplugged for 3 s (the pty link disappears, the driver sees POLLHUP), then plugged in again.
-  const auto t = faultCycle("station-hangup 3000", "total_station", "total_station_stale", "", 1.0, "not_connected");
+  // Unplugged (the pty link disappears, the driver sees POLLHUP) until the test plugs it in again.
+  const auto t =
+      faultCycle("station-hangup -1", "total_station", "total_station_stale", "station-back", 1.0, "not_connected");
   EXPECT_LT(t.flag_s, 5.0);
   EXPECT_LT(t.recover_s, 20.0);
 }
@@ -241,7 +242,10 @@ TEST_F(DevicesFault, TotalStationLosesLockAndReacquires) {
 }
 
 TEST_F(DevicesFault, InclinometerUnpluggedSilentAndBack) {
-  faultCycle("inclinometer-hangup 3000", "inclinometer", "inclinometer_stale", "", 1.0, "not_connected");
+  const auto t = faultCycle("inclinometer-hangup -1", "inclinometer", "inclinometer_stale", "inclinometer-plugged", 1.0,
+                            "not_connected");
+  EXPECT_LT(t.flag_s, 5.0);
+  EXPECT_LT(t.recover_s, 20.0);
   // Silent: the port stays open, nothing answers.
   faultCycle("inclinometer-silent", "inclinometer", "inclinometer_stale", "inclinometer-back", 2.0);
 }
