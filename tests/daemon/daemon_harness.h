@@ -69,8 +69,14 @@ bool waitFor(F done, double timeout_s = 20) {
 }
 
 // Whether child `pid` has exited; `status` (< 0 while it runs) becomes its exit code, or 128 + the signal.
+// A child that was never started (fork failed: pid -1) counts as exited with 127: waitpid(-1) would reap any
+// child, and kill(-1) would signal every process there is.
 inline bool reapedChild(pid_t pid, int& status) {
   if (status >= 0) return true;
+  if (pid <= 0) {
+    status = 127;
+    return true;
+  }
   int st;
   if (::waitpid(pid, &st, WNOHANG) == pid) {
     status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
@@ -207,7 +213,7 @@ class DaemonProcess {
   bool exited() { return reapedChild(pid_, status_); }
   // Sends SIGTERM and returns the exit code (-1 if it did not exit in time).
   int terminate(double timeout_s = 20) {
-    ::kill(pid_, SIGTERM);
+    if (pid_ > 0) ::kill(pid_, SIGTERM);
     waitFor([&] { return exited(); }, timeout_s);
     return status_;
   }
