@@ -123,6 +123,16 @@ class SimProcess {
   std::map<std::string, std::string> fields_;
 };
 
+// Whether the daemon behind `client` has every device good and its latest pose valid (one status request).
+inline bool devicesGoodAndPoseValid(LineClient& client) {
+  auto s = client.request("status");
+  if (!s) return false;
+  for (const char* d : {"camera", "inclinometer", "total_station"}) {
+    if ((*s)["devices"][d]["state"] != "good") return false;
+  }
+  return (*s)["last_pose"].is_object() && (*s)["last_pose"]["valid"] == true;
+}
+
 // motion-truth.jsonl, interpolated linearly (the trajectory is a slow sinusoid: over the 10 ms between lines the
 // interpolation error is below 1e-9 deg).
 class MotionTruth {

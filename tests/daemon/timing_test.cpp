@@ -35,17 +35,7 @@ TEST_P(DevicesTiming, NormalisedErrorsNearOneAndNoTimeOffset) {
   ASSERT_GT(daemon.port(), 0) << daemon.log();
   LineClient client(daemon.port());
   ASSERT_TRUE(client.connected());
-  ASSERT_TRUE(waitFor(
-      [&] {
-        auto s = client.request("status");
-        if (!s) return false;
-        for (const char* d : {"camera", "inclinometer", "total_station"}) {
-          if ((*s)["devices"][d]["state"] != "good") return false;
-        }
-        return (*s)["last_pose"].is_object() && (*s)["last_pose"]["valid"] == true;
-      },
-      60))
-      << daemon.log();
+  ASSERT_TRUE(waitFor([&] { return devicesGoodAndPoseValid(client); }, 60)) << daemon.log();
   auto sub = client.request("subscribe");
   ASSERT_TRUE(sub && (*sub)["type"] == "subscribed");
   std::vector<nlohmann::json> poses;
