@@ -74,3 +74,11 @@ gpsd:
   port: 7401
   max_clients: 8
   rate_hz: 10              # ATT reports per second per client, at most
+
+# The live view in the browser (docs/daemon.md "The live view"): one read-only page with the camera's region
+# around the spot, the pose with its 1σ, trends, every device's health and the counters, at http://BIND:PORT/.
+# Off unless enabled; bound to loopback (another address shows the sensor to that network, without a password).
+http:
+  enabled: false
+  bind: 127.0.0.1
+  port: 7402

@@ -1,5 +1,6 @@
 #include "tsattitude/formats/daemon_config.h"
 
+#include <arpa/inet.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -168,7 +169,7 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
   c.path = source;
   if (!root.IsMap()) return makeError(source + ": expected a YAML map (a tsattituded configuration)");
   rd.section(root, "", {"calibration", "source", "devices", "synthetic", "noise", "alignment", "station", "machine",
-                        "server", "gpsd"});
+                        "server", "gpsd", "http"});
   rd.text(root, "", "calibration", &c.calibration);
   if (!rd.failed() && c.calibration.empty()) rd.fail(root, "calibration", "missing (the calibration file's path)");
   c.calibration = resolve(base_dir, c.calibration);
@@ -282,6 +283,23 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
   if (!rd.failed() && c.gpsd.enabled && c.gpsd.port != 0 && c.gpsd.port == c.server.port &&
       c.gpsd.bind == c.server.bind) {
     rd.fail(gp["port"], "gpsd.port", "the same as server.port (" + std::to_string(c.server.port) + ")");
+  }
+  const YAML::Node ht = root["http"];
+  if (rd.section(ht, "http", {"enabled", "bind", "port"})) {
+    rd.boolean(ht, "http", "enabled", &c.http.enabled);
+    rd.text(ht, "http", "bind", &c.http.bind);
+    rd.integer(ht, "http", "port", &c.http.port, 0, 65535);
+    in_addr a{};
+    if (!rd.failed() && ::inet_pton(AF_INET, c.http.bind.c_str(), &a) != 1) {
+      rd.fail(ht["bind"], "http.bind", "'" + c.http.bind + "' is not an IPv4 address (e.g. 127.0.0.1)");
+    }
+  }
+  if (!rd.failed() && c.http.enabled && c.http.port != 0) {
+    if (c.http.port == c.server.port && c.http.bind == c.server.bind) {
+      rd.fail(ht["port"], "http.port", "the same as server.port (" + std::to_string(c.server.port) + ")");
+    } else if (c.gpsd.enabled && c.http.port == c.gpsd.port && c.http.bind == c.gpsd.bind) {
+      rd.fail(ht["port"], "http.port", "the same as gpsd.port (" + std::to_string(c.gpsd.port) + ")");
+    }
   }
   if (rd.failed()) return makeError(rd.error());
   return c;

@@ -19,6 +19,18 @@ TEST(DaemonConfigTest, TheDocumentedExampleParses) {
   EXPECT_FALSE(c->gpsd.enabled);
   EXPECT_EQ(c->gpsd.port, 7401);
   EXPECT_FALSE(c->machine.has_value());
+  EXPECT_FALSE(c->http.enabled);  // the live view is off unless asked for
+  EXPECT_EQ(c->http.bind, "127.0.0.1");
+  EXPECT_EQ(c->http.port, 7402);
+}
+
+TEST(DaemonConfigTest, TheLiveViewsBlockIsRead) {
+  auto c = parseDaemonConfig("calibration: c.yaml\nsource: synthetic\nhttp: {enabled: true, bind: 0.0.0.0, port: 8080}\n",
+                             "d.yaml", ".");
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_TRUE(c->http.enabled);
+  EXPECT_EQ(c->http.bind, "0.0.0.0");
+  EXPECT_EQ(c->http.port, 8080);
 }
 
 TEST(DaemonConfigTest, RelativeCalibrationIsResolvedAgainstTheFile) {
@@ -51,6 +63,14 @@ TEST(DaemonConfigTest, ErrorsNameFileLineAndField) {
       {"calibration: c.yaml\nsource: synthetic\nmachine: {lever_arm_in_body_m: [1, 2]}\n",
        "machine.lever_arm_in_body_m: expected a list of 3 numbers"},
       {"calibration: [c.yaml\n", "d.yaml:2:1: not valid YAML"},
+      {"calibration: c.yaml\nsource: synthetic\nhttp: {enabled: yes please}\n", "d.yaml:3:17: http.enabled: expected true or false"},
+      {"calibration: c.yaml\nsource: synthetic\nhttp: {port: 70000}\n", "d.yaml:3:14: http.port: must be within [0, 65535]"},
+      {"calibration: c.yaml\nsource: synthetic\nhttp: {root: /var/www}\n", "d.yaml:3:8: http.root: unknown field"},
+      {"calibration: c.yaml\nsource: synthetic\nhttp: {bind: localhost}\n", "d.yaml:3:14: http.bind: 'localhost' is not an IPv4 address"},
+      {"calibration: c.yaml\nsource: synthetic\nhttp: {enabled: true, port: 7400}\n",
+       "d.yaml:3:29: http.port: the same as server.port (7400)"},
+      {"calibration: c.yaml\nsource: synthetic\ngpsd: {enabled: true}\nhttp: {enabled: true, port: 7401}\n",
+       "d.yaml:4:29: http.port: the same as gpsd.port (7401)"},
   };
   for (const BadCase& b : cases) {
     auto c = parseDaemonConfig(b.text, "d.yaml", ".");

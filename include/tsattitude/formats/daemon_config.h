@@ -1,6 +1,6 @@
 // The configuration of tsattituded (docs/daemon.md, example config/tsattituded.yaml): calibration path, devices
 // or the synthetic source, instrument noise, alignment, the station's set-up, an optional machine frame, the TCP
-// protocol and gpsd-compatible ports. Read with full validation; every error names the file, line, column and
+// protocol and gpsd-compatible ports, the live view's HTTP port. Read with full validation; every error names the file, line, column and
 // field. Value type; relative paths are resolved against the configuration file's folder. Units in the names.
 #pragma once
 
@@ -75,6 +75,13 @@ struct GpsdConfig {
   double rate_hz = 10;  // ATT reports at most this often per client
 };
 
+// The live view in the browser (docs/daemon.md "The live view"): HTTP with server-sent events, read-only.
+struct HttpConfig {
+  bool enabled = false;
+  std::string bind = "127.0.0.1";  // an IPv4 address; loopback unless the page is to be seen from elsewhere
+  int port = 7402;                 // 0: any free port (tests)
+};
+
 struct DaemonConfig {
   std::string path;  // the file it was read from
   std::string calibration;
@@ -90,6 +97,7 @@ struct DaemonConfig {
   std::optional<MachineConfig> machine;
   ServerConfig server;
   GpsdConfig gpsd;
+  HttpConfig http;
 };
 
 Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::string& source_name,
