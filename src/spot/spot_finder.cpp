@@ -295,7 +295,11 @@ SpotResult SpotFinder::find(const ImageView& image) {
     r = findRoi(image);
     have = (r.flags & kSpotNoSpot) == 0;
   }
-  if (!have) r = findFull(image);
+  if (!have) {
+    r = findFull(image);
+    r.search_width_px = image.width;
+    r.search_height_px = image.height;
+  }
   has_last_ = config_.track && r.valid();
   if (has_last_) {
     last_u_ = r.u_px;
@@ -330,6 +334,10 @@ SpotResult SpotFinder::findRoi(const ImageView& image) {
               (r.peak_v_px == v0 && v0 > 0) || (r.peak_v_px == v0 + h - 1 && v0 + h < image.height);
   if (side) return lost;
   r.tracked = true;
+  r.search_u0_px = u0;
+  r.search_v0_px = v0;
+  r.search_width_px = w;
+  r.search_height_px = h;
   return r;
 }
 

@@ -252,6 +252,10 @@ TEST(SpotTracking, FollowsTheSpotInTheRoi) {
   ASSERT_TRUE(first.valid());
   EXPECT_FALSE(first.tracked);
   EXPECT_TRUE(finder.tracking());
+  // The window searched: the whole frame first, then the 64 × 64 ROI around the last spot.
+  EXPECT_EQ(first.search_u0_px, 0);
+  EXPECT_EQ(first.search_width_px, 640);
+  EXPECT_EQ(first.search_height_px, 512);
   for (int k = 1; k <= 10; ++k) {
     u += 2.3;
     v -= 1.7;
@@ -259,6 +263,12 @@ TEST(SpotTracking, FollowsTheSpotInTheRoi) {
     SpotResult r = finder.find(img.constView());
     ASSERT_TRUE(r.valid()) << k;
     EXPECT_TRUE(r.tracked) << k;
+    EXPECT_EQ(r.search_width_px, 64);
+    EXPECT_EQ(r.search_height_px, 64);
+    EXPECT_LE(r.search_u0_px, r.u_px);
+    EXPECT_GT(r.search_u0_px + 64, r.u_px);
+    EXPECT_LE(r.search_v0_px, r.v_px);
+    EXPECT_GT(r.search_v0_px + 64, r.v_px);
     EXPECT_NEAR(r.u_px, u, 5 * r.sigma_u_px);
     EXPECT_NEAR(r.v_px, v, 5 * r.sigma_v_px);
     EXPECT_NEAR(r.background_dn, 20.0, 4 * r.noise_dn / std::sqrt(40.0));  // 4σ of a mean over ≥ 40 pixels

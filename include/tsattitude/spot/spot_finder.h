@@ -68,6 +68,9 @@ struct SpotResult {
   int peak_v_px = -1;
   bool refined = false;  // the Gaussian fit gave u_px, v_px (else the centre of gravity)
   bool tracked = false;  // found in the ROI around the last spot (else in the full frame)
+  // The window this result was searched in, [u0, u0 + w) × [v0, v0 + h): the tracking ROI when tracked, else the
+  // whole frame (for displays: the live view draws it).
+  int search_u0_px = 0, search_v0_px = 0, search_width_px = 0, search_height_px = 0;
 
   bool valid() const { return flags == 0 && std::isfinite(u_px) && std::isfinite(v_px); }
   // "" when clean, else the '|'-joined words saturated, ambiguous, no_spot, edge in that order.
