@@ -25,6 +25,8 @@
 #include "tsattitude/daemon/device_inputs.h"
 #include "tsattitude/daemon/event_loop.h"
 #include "tsattitude/daemon/frame_queue.h"
+#include "tsattitude/daemon/live_image.h"
+#include "tsattitude/daemon/live_view.h"
 #include "tsattitude/daemon/pipeline.h"
 #include "tsattitude/daemon/pose_json.h"
 #include "tsattitude/daemon/requests.h"
@@ -110,6 +112,7 @@ struct DeviceRecord {
 
 constexpr int kDeviceStopBudgetMs = 1000;
 DeviceInputs* g_devices_left_behind = nullptr;
+LiveImage* g_image_left_behind = nullptr;  // the camera thread left behind may still offer it frames
 
 }  // namespace
 
@@ -123,6 +126,7 @@ struct Daemon::Impl {
   EventLoop loop;
   std::optional<TcpServer> server;
   std::optional<TcpServer> gpsd;
+  std::unique_ptr<LiveView> live_view;
   std::string gpsd_device;
 
   struct Subscriber {
@@ -148,6 +152,7 @@ struct Daemon::Impl {
   size_t latency_count = 0;
 
   std::optional<SyntheticSensor> synthetic;
+  std::unique_ptr<LiveImage> live_image;  // before devices: the camera thread offers it frames until it ends
   std::unique_ptr<DeviceInputs> devices;
   std::thread camera_thread;
   std::atomic<bool> stop_camera{false};
@@ -162,6 +167,8 @@ struct Daemon::Impl {
   void onProtocolLine(ClientId id, std::string_view text);
   void onGpsdLine(ClientId id, std::string_view text);
   nlohmann::json status() const;
+  nlohmann::json poseReply() const;
+  nlohmann::json liveSetup() const;
   nlohmann::json deviceJson(const DeviceRecord& d, MonoNs now) const;
   std::string gpsdVersion() const;
   std::string gpsdDevices() const;
@@ -202,7 +209,10 @@ int Daemon::run() {
   // A service stops within 2 s of SIGTERM whatever its instruments do: device threads still inside a driver after
   // kDeviceStopBudgetMs (a camera or station that no longer answers) are left behind, with their DeviceInputs kept
   // for the rest of the process (a global, so that leak checkers see it reachable).
-  if (d.devices && !d.devices->stop(kDeviceStopBudgetMs)) g_devices_left_behind = d.devices.release();
+  if (d.devices && !d.devices->stop(kDeviceStopBudgetMs)) {
+    g_devices_left_behind = d.devices.release();
+    g_image_left_behind = d.live_image.release();
+  }
   d.stop_camera = true;
   if (d.camera_thread.joinable()) d.camera_thread.join();
   log::notice(kLog, "stopped");
@@ -284,6 +294,26 @@ Status Daemon::Impl::init() {
     ports["gpsd"] = gpsd->port();
     log::notice(kLog, "gpsd-compatible port listening on " + config.gpsd.bind + ":" + std::to_string(gpsd->port()));
   }
+  ports["http"] = nullptr;
+  if (config.http.enabled) {
+    // The camera's image only where there is a camera; its encoder thread starts here, before the devices'.
+    if (config.source == "devices") {
+      live_image = std::make_unique<LiveImage>();
+      live_image->start();
+    }
+    LiveView::Sources src;
+    src.status = [this] {
+      syncDeviceHealth();
+      return status();
+    };
+    src.pose_reply = [this] { return poseReply(); };
+    src.latest = [this] { return pipeline->latest(); };
+    src.setup = liveSetup();
+    live_view = std::make_unique<LiveView>(loop, config.http, live_image.get(), std::move(src));
+    s = live_view->start();
+    if (!s) return s;
+    ports["http"] = live_view->port();
+  }
   if (!options.port_file.empty()) {
     s = writeFileAtomically(options.port_file, ports.dump() + "\n");
     if (!s) return s;
@@ -299,7 +329,7 @@ Status Daemon::Impl::init() {
     }
   } else {
     // The instruments and the camera, each on its own thread; samples reach the pipeline here, on the loop.
-    devices = std::make_unique<DeviceInputs>(config, *queue);
+    devices = std::make_unique<DeviceInputs>(config, *queue, live_image.get());
     camera.source = config.camera.source;
     inclinometer.source = config.inclinometer.protocol + ":" + config.inclinometer.port;
     station.source = config.total_station.protocol + ":" + config.total_station.port;
@@ -467,14 +497,7 @@ void Daemon::Impl::onProtocolLine(ClientId id, std::string_view text) {
       // No frame for a while (the camera is gone): the last pose is history, not the current attitude.
       const Pose* last = pipeline->latest();
       const MonoNs age = last ? monotonicNowNs() - last->t_ns : 0;
-      if (last && age > kPoseOutdatedNs) {
-        server->send(id, line({{"type", "pose"},
-                               {"pose", nullptr},
-                               {"reason", "no frame for " + std::to_string(age / 1'000'000) + " ms"},
-                               {"last_seq", last->seq}}));
-      } else {
-        server->send(id, latest_pose_line);
-      }
+      server->send(id, last && age > kPoseOutdatedNs ? line(poseReply()) : latest_pose_line);
       return;
     }
     case RequestKind::kHistory: {
@@ -499,6 +522,45 @@ void Daemon::Impl::onProtocolLine(ClientId id, std::string_view text) {
       server->send(id, line({{"type", "unsubscribed"}}));
       return;
   }
+}
+
+// The `pose` request's reply (docs/protocol.md), also served to the live view.
+nlohmann::json Daemon::Impl::poseReply() const {
+  const Pose* last = pipeline->latest();
+  const MonoNs age = last ? monotonicNowNs() - last->t_ns : 0;
+  if (last && age > kPoseOutdatedNs) {
+    return {{"type", "pose"},
+            {"pose", nullptr},
+            {"reason", "no frame for " + std::to_string(age / 1'000'000) + " ms"},
+            {"last_seq", last->seq}};
+  }
+  return {{"type", "pose"}, {"pose", last ? poseToJson(*last) : nlohmann::json(nullptr)}};
+}
+
+// What the live view shows that does not change while the daemon runs: the station's set-up and the sources.
+nlohmann::json Daemon::Impl::liveSetup() const {
+  nlohmann::json machine = nullptr;
+  if (config.machine) {
+    const auto& m = *config.machine;
+    machine = {{"mounting_ypr_deg", {m.mounting_ypr_deg[0], m.mounting_ypr_deg[1], m.mounting_ypr_deg[2]}},
+               {"lever_arm_in_body_m", {m.lever_arm_in_body_m[0], m.lever_arm_in_body_m[1], m.lever_arm_in_body_m[2]}}};
+  }
+  return {{"program", "tsattituded"},
+          {"version", TSATTITUDE_VERSION},
+          {"config", config.path},
+          {"source", config.source},
+          {"camera", config.source == "devices" ? nlohmann::json(config.camera.source) : nlohmann::json("synthetic")},
+          {"inclinometer", config.source == "devices" ? nlohmann::json(config.inclinometer.protocol + ":" + config.inclinometer.port) : nlohmann::json("synthetic")},
+          {"total_station", config.source == "devices" ? nlohmann::json(config.total_station.protocol + ":" + config.total_station.port) : nlohmann::json("synthetic")},
+          {"max_sample_age_ms", config.max_sample_age_ms},
+          {"station",
+           {{"north_m", config.station.north_m},
+            {"east_m", config.station.east_m},
+            {"height_m", config.station.height_m},
+            {"instrument_height_m", config.station.instrument_height_m},
+            {"hz_zero_azimuth_deg", config.station.hz_zero_azimuth_deg}}},
+          {"machine", machine},
+          {"images", live_image != nullptr}};
 }
 
 std::string Daemon::Impl::gpsdVersion() const {
@@ -604,7 +666,8 @@ nlohmann::json Daemon::Impl::status() const {
             {"protocol_max", config.server.max_clients},
             {"dropped", server->dropped()},
             {"refused", server->refused()},
-            {"gpsd", gpsd ? nlohmann::json(gpsd->clientCount()) : nlohmann::json(nullptr)}}},
+            {"gpsd", gpsd ? nlohmann::json(gpsd->clientCount()) : nlohmann::json(nullptr)},
+            {"http", live_view ? live_view->clientsJson() : nlohmann::json(nullptr)}}},
           {"calibration",
            {{"path", config.calibration},
             {"id", cal.id},

@@ -75,9 +75,10 @@ std::string fmt(double v) {
 
 }  // namespace
 
-DeviceInputs::DeviceInputs(const formats::DaemonConfig& config, FrameQueue& frames)
+DeviceInputs::DeviceInputs(const formats::DaemonConfig& config, FrameQueue& frames, LiveImage* image)
     : config_(config),
       frames_(frames),
+      image_(image),
       station_source_(config.total_station.protocol + ":" + config.total_station.port),
       inclinometer_source_(config.inclinometer.protocol + ":" + config.inclinometer.port),
       camera_source_(config.camera.source),
@@ -397,6 +398,8 @@ void DeviceInputs::cameraThread() {
     last_frame_ns = now;
     const camera::Frame& frame = **f;
     const spot::SpotResult r = finder.find(frame.view());
+    // At most 5 times a second a copy of the region around the spot (microseconds); never an encoding here.
+    if (image_ != nullptr) image_->offer(frame.view(), r, seq + 1, now);
     SpotSample s;
     s.frame_seq = ++seq;
     s.t_ns = frame.host_timestamp_ns - static_cast<MonoNs>(half_exposure_ns);

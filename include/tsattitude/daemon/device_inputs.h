@@ -39,6 +39,7 @@
 #include "tsattitude/base/unique_fd.h"
 #include "tsattitude/daemon/frame_queue.h"
 #include "tsattitude/daemon/inputs.h"
+#include "tsattitude/daemon/live_image.h"
 #include "tsattitude/formats/daemon_config.h"
 
 namespace tsattitude::daemon {
@@ -62,7 +63,8 @@ struct DeviceReport {
 
 class DeviceInputs {
  public:
-  DeviceInputs(const formats::DaemonConfig& config, FrameQueue& frames);
+  // image: when not null, every frame is offered to it (the live view's camera image; it copies at a bounded rate).
+  DeviceInputs(const formats::DaemonConfig& config, FrameQueue& frames, LiveImage* image = nullptr);
   ~DeviceInputs();
   DeviceInputs(const DeviceInputs&) = delete;
   DeviceInputs& operator=(const DeviceInputs&) = delete;
@@ -124,6 +126,7 @@ class DeviceInputs {
 
   formats::DaemonConfig config_;
   FrameQueue& frames_;
+  LiveImage* image_;
   std::string station_source_, inclinometer_source_, camera_source_;
   UniqueFd event_;
   mutable std::mutex mutex_;  // rings, slots
