@@ -36,3 +36,10 @@ add_dependencies(daemon_demo_test tsattituded tsattitude-sim tsattitude)
 tsattitude_add_test(daemon_devices_fault_test SOURCES devices_fault_test.cpp DEPS tsattitude::base
   nlohmann_json::nlohmann_json TIMEOUT 240 LABELS fault RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_devices_fault_test tsattituded tsattitude-sim)
+# The live view in headless Chromium (Selenium, Debian's python3-selenium and chromium-driver) on the virtual
+# sensor; the screenshots go to the build folder. Release and asan only, like the other virtual-sensor tests (not
+# THREADED: Aravis's threads are invisible to ThreadSanitizer; and Chromium would run under none of the sanitizers
+# anyway: it is a separate program).
+tsattitude_add_test(daemon_live_view_browser_test SOURCES live_view_browser_test.cpp DEPS tsattitude::base
+  nlohmann_json::nlohmann_json TIMEOUT 300 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_live_view_browser_test tsattituded tsattitude-sim)

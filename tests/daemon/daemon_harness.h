@@ -191,6 +191,7 @@ class DaemonProcess {
       if (j.is_discarded() || !j.is_object()) return false;
       port_ = j["protocol"].get<int>();
       if (j["gpsd"].is_number()) gpsd_port_ = j["gpsd"].get<int>();
+      if (j.contains("http") && j["http"].is_number()) http_port_ = j["http"].get<int>();
       return true;
     });
   }
@@ -202,6 +203,7 @@ class DaemonProcess {
   }
   int port() const { return port_; }
   int gpsdPort() const { return gpsd_port_; }
+  int httpPort() const { return http_port_; }  // 0: the live view is off
   pid_t pid() const { return pid_; }
   std::string log() const { return readText(dir_ + "/stderr.log"); }
   bool exited() { return reapedChild(pid_, status_); }
@@ -216,7 +218,7 @@ class DaemonProcess {
  private:
   std::string dir_;
   pid_t pid_ = -1;
-  int port_ = 0, gpsd_port_ = 0;
+  int port_ = 0, gpsd_port_ = 0, http_port_ = 0;
   int status_ = -1;
 };
 
