@@ -43,3 +43,7 @@ add_dependencies(daemon_devices_fault_test tsattituded tsattitude-sim)
 tsattitude_add_test(daemon_live_view_browser_test SOURCES live_view_browser_test.cpp DEPS tsattitude::base
   nlohmann_json::nlohmann_json TIMEOUT 300 LABELS daemon RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_live_view_browser_test tsattituded tsattitude-sim)
+# The live view's HTTP port (tsattituded on loopback, synthetic source): endpoints, errors, off, slow browsers.
+tsattitude_add_test(daemon_http_test SOURCES http_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
+  TIMEOUT 180 THREADED)
+add_dependencies(daemon_http_test tsattituded)
