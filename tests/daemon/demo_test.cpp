@@ -2,7 +2,7 @@
 // 7400/7401 (a CI machine may have those taken): the moving virtual sensor's attitude and position served on the
 // protocol port, each pose against the simulator's truth (motion-truth.jsonl) within its served σ; ATT reports on
 // the gpsd-compatible port carrying exactly a served pose's attitude; and SIGTERM stops the script and every child
-// (both ports closed afterwards).
+// (both ports closed afterwards); the live view's URL printed and its page served there.
 #include <gtest/gtest.h>
 
 #include <netinet/in.h>
@@ -29,16 +29,17 @@ int freePort() {
 
 TEST(Demo, ServesPosesAndAttUntilStopped) {
   const std::string dir = tempDir();
-  const int port = freePort(), gpsd_port = freePort();
+  const int port = freePort(), gpsd_port = freePort(), http_port = freePort();
   const pid_t pid = ::fork();
   if (pid == 0) {
     const int log = ::open((dir + "/demo.log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(log, 1);
     ::dup2(log, 2);
     const std::string script = std::string(TSATTITUDE_SOURCE_DIR) + "/scripts/demo";
-    const std::string p = std::to_string(port), g = std::to_string(gpsd_port), out = dir + "/out";
+    const std::string p = std::to_string(port), g = std::to_string(gpsd_port), h = std::to_string(http_port),
+                      out = dir + "/out";
     ::execl(script.c_str(), script.c_str(), "--no-view", "--bin", TSATTITUDE_BIN_DIR, "--port", p.c_str(),
-            "--gpsd-port", g.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
+            "--gpsd-port", g.c_str(), "--http-port", h.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   auto exited = [pid, status = -1]() mutable {
@@ -147,6 +148,19 @@ TEST(Demo, ServesPosesAndAttUntilStopped) {
     }
   }
   EXPECT_EQ(matched, atts.size()) << "ATT reports without a served pose of their time";
+
+  // The live view: the demo printed its URL, and the page is served there.
+  const std::string url = "http://127.0.0.1:" + std::to_string(http_port) + "/";
+  EXPECT_NE(readText(dir + "/demo.log").find("demo: live view: " + url), std::string::npos) << log();
+  LineClient web(http_port);
+  ASSERT_TRUE(web.connected()) << log();
+  ASSERT_TRUE(web.send("GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
+  auto status_line = web.readLine(10);
+  ASSERT_TRUE(status_line);
+  EXPECT_EQ(status_line->rfind("HTTP/1.1 200", 0), 0u) << *status_line;
+  bool title = false;
+  while (auto l = web.readLine(10)) title = title || l->find("<title>tsattitude live view</title>") != std::string::npos;
+  EXPECT_TRUE(title) << "the page";
 
   // SIGTERM stops the script and its children: the ports close.
   ::kill(pid, SIGTERM);
