@@ -1,6 +1,6 @@
 // tsattituded --config FILE.yaml: real-time position and attitude from the TS-attitude sensor, served over TCP
-// (docs/protocol.md) and on an optional gpsd-compatible port. Thin: parse the command line and the configuration,
-// build the daemon, run it, tear it down. Logs go to stderr with journald priority prefixes.
+// (docs/protocol.md), on an optional gpsd-compatible port and an optional live view in the browser (HTTP). Thin:
+// parse the command line and the configuration, build the daemon, run it, tear it down. Logs go to stderr with journald priority prefixes.
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -21,7 +21,8 @@ int main(int argc, char** argv) {
                  "/etc/tsattitude/tsattituded.yaml)")
       ->required();
   app.add_option("--port-file", options.port_file,
-                 "write the bound ports as JSON {\"protocol\":P,\"gpsd\":G} to this file once listening");
+                 "write the bound ports as JSON {\"protocol\":P,\"gpsd\":G,\"http\":H} to this file once listening "
+                 "(null: off)");
   app.add_flag("--check", check_only, "validate the configuration and calibration, then exit");
   app.add_flag("--debug", debug, "log debug messages");
   CLI11_PARSE(app, argc, argv);
@@ -33,7 +34,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   tsattitude::daemon::Daemon daemon;
-  if (check_only) config->server.port = 0, config->gpsd.port = 0;
+  if (check_only) config->server.port = 0, config->gpsd.port = 0, config->http.port = 0;
   tsattitude::Status s = daemon.init(*config, options);
   if (!s) {
     tsattitude::log::error("tsattituded", s.message());

@@ -1,8 +1,8 @@
 // Daemon: tsattituded's objects wired in order (docs/daemon.md): the configuration and calibration (validated
 // before anything starts), the pipeline, the frame queue from the camera thread, the event loop with its signal
 // handling (SIGTERM/SIGINT stop cleanly; SIGHUP reloads the calibration atomically: a bad file keeps the old
-// model and says why), the query protocol server, the gpsd-compatible server, systemd notification (READY,
-// STATUS, WATCHDOG at half of WATCHDOG_USEC) and the input source (synthetic now; the devices once their drivers
+// model and says why), the query protocol server, the gpsd-compatible server, the live view (HTTP, optional),
+// systemd notification (READY, STATUS, WATCHDOG at half of WATCHDOG_USEC) and the input source (synthetic now; the devices once their drivers
 // are built in). One thread runs the loop; the synthetic camera runs in its own thread and only pushes frames.
 #pragma once
 
@@ -15,7 +15,7 @@
 namespace tsattitude::daemon {
 
 struct DaemonOptions {
-  std::string port_file;  // if set: {"protocol": P, "gpsd": G} written once the ports are bound (for tests)
+  std::string port_file;  // if set: {"protocol": P, "gpsd": G, "http": H} written once the ports are bound (tests)
 };
 
 class Daemon {
