@@ -31,7 +31,9 @@ struct HttpServer::Impl {
     MHD_Connection* connection = nullptr;
     std::string out;
     size_t pos = 0;
-    MonoNs behind_since_ns = 0;  // the queue has not been emptied since then (0: it was, after the last event)
+    MonoNs behind_since_ns =
+        0;                  // the queue has not been emptied since then (0: it was, after the last event)
+    size_t hello_left = 0;  // bytes of the opening events (the history) not yet sent: not held against it
     bool suspended = false;
     bool dead = false;
   };
@@ -78,6 +80,7 @@ struct HttpServer::Impl {
     const size_t n = std::min(max, s->out.size() - s->pos);
     std::memcpy(buf, s->out.data() + s->pos, n);
     s->pos += n;
+    s->hello_left -= std::min(s->hello_left, n);
     if (s->pos == s->out.size()) {
       s->out.clear();
       s->pos = 0;
@@ -103,9 +106,10 @@ struct HttpServer::Impl {
 
   static MHD_Result queue(MHD_Connection* c, const HttpReply& reply) {
     const std::string& body = reply.shared_body ? *reply.shared_body : reply.body;
-    // MUST_COPY: the reply's text is gone when this returns; the bodies are small (the whole frame's PNG is the
-    // largest, ≤ 640 × 640 pixels).
-    MHD_Response* r = MHD_create_response_from_buffer(body.size(), const_cast<char*>(body.data()), MHD_RESPMEM_MUST_COPY);
+    // MUST_COPY: the reply's text is gone when this returns; the bodies are small (the whole frame's PNG is
+    // the largest, ≤ 640 × 640 pixels).
+    MHD_Response* r =
+        MHD_create_response_from_buffer(body.size(), const_cast<char*>(body.data()), MHD_RESPMEM_MUST_COPY);
     if (r == nullptr) return MHD_NO;
     MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, reply.content_type.c_str());
     MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
@@ -129,11 +133,13 @@ struct HttpServer::Impl {
     if (*con_cls == nullptr) {
       ++server.requests_;
       *con_cls = impl;  // first call: the headers only
-      const bool read_only = std::strcmp(method, MHD_HTTP_METHOD_GET) == 0 || std::strcmp(method, MHD_HTTP_METHOD_HEAD) == 0;
+      const bool read_only =
+          std::strcmp(method, MHD_HTTP_METHOD_GET) == 0 || std::strcmp(method, MHD_HTTP_METHOD_HEAD) == 0;
       if (!read_only) {
-        return queueText(c, MHD_HTTP_METHOD_NOT_ALLOWED,
-                         std::string("method ") + method + " not allowed: the live view is read-only (GET, HEAD)",
-                         {{"Allow", "GET, HEAD"}});
+        return queueText(
+            c, MHD_HTTP_METHOD_NOT_ALLOWED,
+            std::string("method ") + method + " not allowed: the live view is read-only (GET, HEAD)",
+            {{"Allow", "GET, HEAD"}});
       }
     }
     if (*upload_size != 0) {  // a GET with a body: ignored
@@ -144,15 +150,17 @@ struct HttpServer::Impl {
     if (path == server.handlers_.events_path) {
       if (static_cast<int>(impl->streams.size()) >= server.options_.max_streams) {
         return queueText(c, MHD_HTTP_SERVICE_UNAVAILABLE,
-                         "too many live views (the maximum is " + std::to_string(server.options_.max_streams) +
-                             "); try again later",
+                         "too many live views (the maximum is " +
+                             std::to_string(server.options_.max_streams) + "); try again later",
                          {{"Retry-After", "5"}});
       }
       auto* s = new Stream;
       s->impl = impl;
       s->connection = c;
       if (server.handlers_.on_stream_open) s->out = server.handlers_.on_stream_open();
-      MHD_Response* r = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16 * 1024, &readStream, s, &freeStream);
+      s->hello_left = s->out.size();
+      MHD_Response* r =
+          MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16 * 1024, &readStream, s, &freeStream);
       if (r == nullptr) {
         delete s;
         return MHD_NO;
@@ -171,7 +179,10 @@ struct HttpServer::Impl {
 };
 
 HttpServer::HttpServer(EventLoop& loop, HttpServerOptions options, Handlers handlers)
-    : loop_(loop), options_(std::move(options)), handlers_(std::move(handlers)), impl_(std::make_unique<Impl>()) {
+    : loop_(loop),
+      options_(std::move(options)),
+      handlers_(std::move(handlers)),
+      impl_(std::make_unique<Impl>()) {
   impl_->self = this;
 }
 
@@ -197,8 +208,8 @@ Status HttpServer::start() {
   if (::inet_pton(AF_INET, options_.bind.c_str(), &addr.sin_addr) != 1) {
     return makeError("http: bind address '" + options_.bind + "' is not an IPv4 address");
   }
-  // External polling with epoll (no MHD thread): the loop watches MHD's epoll fd. Suspend/resume for the event
-  // streams, which have nothing to send between two broadcasts.
+  // External polling with epoll (no MHD thread): the loop watches MHD's epoll fd. Suspend/resume for the
+  // event streams, which have nothing to send between two broadcasts.
   const unsigned flags = MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME | MHD_USE_ERROR_LOG;
   impl_->mhd = MHD_start_daemon(
       flags, static_cast<std::uint16_t>(options_.port), nullptr, nullptr, &Impl::onRequest, impl_.get(),
@@ -224,14 +235,17 @@ void HttpServer::broadcast(const std::string& event) {
   for (Impl::Stream* s : impl_->streams) {
     if (s->dead) continue;
     if (s->out.size() > s->pos && s->behind_since_ns == 0) s->behind_since_ns = now;
-    const bool too_much = s->out.size() - s->pos + event.size() > options_.max_event_queue_bytes;
+    const bool too_much =
+        s->out.size() - s->pos - s->hello_left + event.size() > options_.max_event_queue_bytes;
     const bool too_late = s->behind_since_ns != 0 && now - s->behind_since_ns > options_.max_event_lag_ns;
     if (too_much || too_late) {
       s->dead = true;  // its next read ends the response with an error: MHD closes the connection
       ++streams_dropped_;
       log::info(kLog, std::string("http: live view dropped: ") +
-                          (too_much ? "more than " + std::to_string(options_.max_event_queue_bytes / 1024) + " KiB unsent"
-                                    : "not keeping up for " + std::to_string(options_.max_event_lag_ns / 1'000'000'000) + " s"));
+                          (too_much ? "more than " + std::to_string(options_.max_event_queue_bytes / 1024) +
+                                          " KiB unsent"
+                                    : "not keeping up for " +
+                                          std::to_string(options_.max_event_lag_ns / 1'000'000'000) + " s"));
     } else {
       if (s->pos > 0 && (s->pos == s->out.size() || s->pos > 64 * 1024)) {
         s->out.erase(0, s->pos);  // what was sent goes; the queue holds only the unsent part
@@ -247,6 +261,8 @@ void HttpServer::broadcast(const std::string& event) {
   impl_->run();
 }
 
-size_t HttpServer::streams() const { return impl_->streams.size(); }
+size_t HttpServer::streams() const {
+  return impl_->streams.size();
+}
 
 }  // namespace tsattitude::daemon

@@ -13,7 +13,8 @@ namespace tsattitude::daemon {
 
 namespace {
 // Whole frames are copied at most this often, and only while a page asks for them (each ask lasts this long):
-// a 2048² Mono16 frame is 8 MiB, a copy of a few milliseconds that the camera thread should not do 5 times a second.
+// a 2048² Mono16 frame is 8 MiB, a copy of a few milliseconds that the camera thread should not do 5 times a
+// second.
 constexpr MonoNs kWholeIntervalNs = 1'000'000'000;
 constexpr MonoNs kWholeWantedNs = 5'000'000'000;
 }  // namespace
@@ -23,7 +24,9 @@ LiveImage::LiveImage(MonoNs interval_ns) : interval_ns_(interval_ns) {
   pending_roi_.pixels.reserve(roi_bytes);
 }
 
-LiveImage::~LiveImage() { stop(); }
+LiveImage::~LiveImage() {
+  stop();
+}
 
 void LiveImage::start() {
   if (thread_.joinable()) return;
@@ -140,8 +143,8 @@ std::shared_ptr<const EncodedImage> LiveImage::encode(const Copy& c, bool whole)
   const int bits = spot::bitsPerPixel(c.format);
   cv::Mat raw(c.height, c.width, bits == 8 ? CV_8UC1 : CV_16UC1, const_cast<std::uint8_t*>(c.pixels.data()));
   cv::Mat img;
-  // Linear from 0 DN, the region's brightest pixel at white (a dim spot in a 16-bit frame would be black at full
-  // scale); the peak against full scale is in the metadata, and the page shows it beside the image.
+  // Linear from 0 DN, the region's brightest pixel at white (a dim spot in a 16-bit frame would be black at
+  // full scale); the peak against full scale is in the metadata, and the page shows it beside the image.
   double lo = 0, hi = 0;
   cv::minMaxLoc(raw, &lo, &hi);
   const double white_dn = std::max(hi, 1.0);
@@ -161,38 +164,39 @@ std::shared_ptr<const EncodedImage> LiveImage::encode(const Copy& c, bool whole)
   cv::imencode(".png", img, png, {cv::IMWRITE_PNG_COMPRESSION, 1});
   out->png.assign(png.begin(), png.end());
   const spot::SpotResult& s = c.spot;
-  nlohmann::json meta{
-      {"kind", whole ? "frame" : "roi"},
-      {"frame_seq", c.frame_seq},
-      {"mono_ns", c.t_ns},
-      {"u0", c.u0},
-      {"v0", c.v0},
-      {"width", img.cols},
-      {"height", img.rows},
-      {"scale", scale},
-      {"frame_width", c.frame_width},
-      {"frame_height", c.frame_height},
-      {"format", spot::pixelFormatName(c.format)},
-      {"full_scale", spot::saturationLevel(c.format)},
-      {"white_dn", white_dn},
-      {"spot",
-       {{"valid", s.valid()},
-        {"flags", s.flagsText()},
-        {"u_px", s.u_px},
-        {"v_px", s.v_px},
-        {"sigma_u_px", s.sigma_u_px},
-        {"sigma_v_px", s.sigma_v_px},
-        {"peak", s.peak},
-        {"peak_u_px", s.peak_u_px},
-        {"peak_v_px", s.peak_v_px},
-        {"saturated_px", s.saturated_px},
-        {"area_px", s.area_px},
-        {"snr", s.snr},
-        {"background_dn", s.background_dn},
-        {"tracked", s.tracked},
-        {"search",
-         {{"u0", s.search_u0_px}, {"v0", s.search_v0_px}, {"width", s.search_width_px},
-          {"height", s.search_height_px}}}}}};
+  nlohmann::json meta{{"kind", whole ? "frame" : "roi"},
+                      {"frame_seq", c.frame_seq},
+                      {"mono_ns", c.t_ns},
+                      {"u0", c.u0},
+                      {"v0", c.v0},
+                      {"width", img.cols},
+                      {"height", img.rows},
+                      {"scale", scale},
+                      {"frame_width", c.frame_width},
+                      {"frame_height", c.frame_height},
+                      {"format", spot::pixelFormatName(c.format)},
+                      {"full_scale", spot::saturationLevel(c.format)},
+                      {"white_dn", white_dn},
+                      {"spot",
+                       {{"valid", s.valid()},
+                        {"flags", s.flagsText()},
+                        {"u_px", s.u_px},
+                        {"v_px", s.v_px},
+                        {"sigma_u_px", s.sigma_u_px},
+                        {"sigma_v_px", s.sigma_v_px},
+                        {"peak", s.peak},
+                        {"peak_u_px", s.peak_u_px},
+                        {"peak_v_px", s.peak_v_px},
+                        {"saturated_px", s.saturated_px},
+                        {"area_px", s.area_px},
+                        {"snr", s.snr},
+                        {"background_dn", s.background_dn},
+                        {"tracked", s.tracked},
+                        {"search",
+                         {{"u0", s.search_u0_px},
+                          {"v0", s.search_v0_px},
+                          {"width", s.search_width_px},
+                          {"height", s.search_height_px}}}}}};
   out->meta_json = meta.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   return out;
 }

@@ -18,13 +18,21 @@ namespace {
 constexpr const char* kLog = "tsattituded";
 constexpr double kRadToDeg = 57.29577951308232;
 
-std::string dump(const nlohmann::json& j) { return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
+std::string dump(const nlohmann::json& j) {
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
 
 std::string event(const char* name, const std::string& data) {
   return std::string("event: ") + name + "\ndata: " + data + "\n\n";
 }
 
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+// Rounded to `digits` decimals (far below every σ: 1e-7°, 1e-6 m, 1e-4 px), so that a trend point is ~100
+// bytes and the 5 minutes' history a new page is sent stays well under the stream's queue limit.
+nlohmann::json number(double v, int digits) {
+  if (!std::isfinite(v)) return nullptr;
+  const double f = std::pow(10.0, digits);
+  return std::round(v * f) / f;
+}
 
 HttpReply json(const nlohmann::json& j) {
   HttpReply r;
@@ -33,7 +41,8 @@ HttpReply json(const nlohmann::json& j) {
   return r;
 }
 
-HttpReply text(int status, const std::string& message, std::vector<std::pair<std::string, std::string>> headers = {}) {
+HttpReply text(int status, const std::string& message,
+               std::vector<std::pair<std::string, std::string>> headers = {}) {
   HttpReply r;
   r.status = status;
   r.body = message + "\n";
@@ -57,9 +66,11 @@ std::string LiveView::webDir() {
 Status LiveView::start() {
   start_ns_ = monotonicNowNs();
   const std::string dir = webDir();
-  for (auto [name, into] : {std::pair{"index.html", &index_html_}, {"live.js", &live_js_}, {"live.css", &live_css_}}) {
+  for (auto [name, into] :
+       {std::pair{"index.html", &index_html_}, {"live.js", &live_js_}, {"live.css", &live_css_}}) {
     auto t = readFile(dir + "/" + name);
-    if (!t) return makeError("http: the live view's page is missing (installed with the program): " + t.message());
+    if (!t)
+      return makeError("http: the live view's page is missing (installed with the program): " + t.message());
     *into = std::make_shared<const std::string>(std::move(*t));
   }
   HttpServerOptions o;
@@ -82,18 +93,22 @@ Status LiveView::start() {
   server_ = std::make_unique<HttpServer>(loop_, o, h);
   if (Status s = server_->start(); !s) return s;
   loop_.addTimer(monotonicNowNs() + kTickNs, kTickNs, [this] { tick(); });
-  log::notice(kLog, "live view on http://" + config_.bind + ":" + std::to_string(server_->port()) + "/ (page from " +
-                        dir + ")");
+  log::notice(kLog, "live view on http://" + config_.bind + ":" + std::to_string(server_->port()) +
+                        "/ (page from " + dir + ")");
   return {};
 }
 
 nlohmann::json LiveView::clientsJson() const {
   if (!server_) return nullptr;
-  return {{"streams", server_->streams()}, {"dropped", server_->streamsDropped()},
-          {"connections", server_->connections()}, {"requests", server_->requests()}};
+  return {{"streams", server_->streams()},
+          {"dropped", server_->streamsDropped()},
+          {"connections", server_->connections()},
+          {"requests", server_->requests()}};
 }
 
-std::string LiveView::setupEvent() const { return event("setup", dump(sources_.setup)); }
+std::string LiveView::setupEvent() const {
+  return event("setup", dump(sources_.setup));
+}
 
 nlohmann::json LiveView::trendPoint(MonoNs now) const {
   // [t_s, seq, yaw, pitch, roll (deg), N, E, H (m), η, μ (deg), u, v (px)]; null where the pose has none.
@@ -106,13 +121,13 @@ nlohmann::json LiveView::trendPoint(MonoNs now) const {
     return a;
   }
   a.push_back(p->seq);
-  for (int i = 0; i < 3; ++i) a.push_back(p->valid ? number(p->body.ypr_deg[i]) : nullptr);
-  for (int i = 0; i < 3; ++i) a.push_back(p->valid ? number(p->body.position_nenh_m[i]) : nullptr);
+  for (int i = 0; i < 3; ++i) a.push_back(p->valid ? number(p->body.ypr_deg[i], 7) : nullptr);
+  for (int i = 0; i < 3; ++i) a.push_back(p->valid ? number(p->body.position_nenh_m[i], 6) : nullptr);
   const bool inc = p->inclinometer_age_ns >= 0;
-  a.push_back(inc ? number(p->eta_rad * kRadToDeg) : nullptr);
-  a.push_back(inc ? number(p->mu_rad * kRadToDeg) : nullptr);
-  a.push_back(p->spot_valid ? number(p->u_px) : nullptr);
-  a.push_back(p->spot_valid ? number(p->v_px) : nullptr);
+  a.push_back(inc ? number(p->eta_rad * kRadToDeg, 7) : nullptr);
+  a.push_back(inc ? number(p->mu_rad * kRadToDeg, 7) : nullptr);
+  a.push_back(p->spot_valid ? number(p->u_px, 4) : nullptr);
+  a.push_back(p->spot_valid ? number(p->v_px, 4) : nullptr);
   return a;
 }
 
@@ -128,7 +143,8 @@ void LiveView::tick() {
     if (auto r = image_->roi()) image = nlohmann::json::parse(r->meta_json);
   }
   std::string data = "{\"t_s\":" + dump(point[0]) + ",\"pose\":" + dump(sources_.pose_reply()) +
-                     ",\"status\":" + dump(sources_.status()) + ",\"image\":" + dump(image) + ",\"trend\":" + p + "}";
+                     ",\"status\":" + dump(sources_.status()) + ",\"image\":" + dump(image) +
+                     ",\"trend\":" + p + "}";
   server_->broadcast(event("live", data));
 }
 
@@ -166,9 +182,10 @@ HttpReply LiveView::get(const std::string& path, const std::map<std::string, std
     r.headers.emplace_back("X-Tsattitude-Image", img->meta_json);
     return r;
   }
-  return text(404, "not found: " + path +
-                       " (the live view serves /, /live.js, /live.css, /events, /status, /pose, /setup, /roi.png, "
-                       "/frame.png)");
+  return text(404,
+              "not found: " + path +
+                  " (the live view serves /, /live.js, /live.css, /events, /status, /pose, /setup, /roi.png, "
+                  "/frame.png)");
 }
 
 }  // namespace tsattitude::daemon

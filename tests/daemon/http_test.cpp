@@ -1,6 +1,7 @@
-// The live view's HTTP port as a process test (tsattituded with the synthetic source on loopback): the page and
-// its files, the JSON endpoints, the event stream's format and rate, clear errors for what it does not serve, no
-// listening socket when it is off, and a browser that stops reading dropped without delaying the poses.
+// The live view's HTTP port as a process test (tsattituded with the synthetic source on loopback): the page
+// and its files, the JSON endpoints, the event stream's format and rate, clear errors for what it does not
+// serve, no listening socket when it is off, and a browser that stops reading dropped without delaying the
+// poses.
 #include <gtest/gtest.h>
 
 #include <netinet/in.h>
@@ -14,7 +15,8 @@
 namespace tsattitude::testing {
 namespace {
 
-const std::string kCalibration = std::string(TSATTITUDE_TEST_DATA_DIR) + "/bench-seed1/truth-calibration.yaml";
+const std::string kCalibration =
+    std::string(TSATTITUDE_TEST_DATA_DIR) + "/bench-seed1/truth-calibration.yaml";
 
 struct HttpResponse {
   int status = 0;
@@ -124,18 +126,21 @@ TEST_F(LiveViewHttp, ServesThePageItsFilesAndTheProtocolsAnswers) {
 TEST_F(LiveViewHttp, BadRequestsGetClearErrors) {
   start();
   const int port = daemon_->httpPort();
-  HttpResponse post = http(port, "POST /status HTTP/1.1\r\nHost: x\r\nContent-Length: 2\r\nConnection: close\r\n\r\n{}");
+  HttpResponse post =
+      http(port, "POST /status HTTP/1.1\r\nHost: x\r\nContent-Length: 2\r\nConnection: close\r\n\r\n{}");
   EXPECT_EQ(post.status, 405);
   EXPECT_EQ(post.header("Allow"), "GET, HEAD");
   EXPECT_NE(post.body.find("the live view is read-only"), std::string::npos) << post.body;
   HttpResponse missing = get(port, "/calibration.yaml");
   EXPECT_EQ(missing.status, 404);
-  EXPECT_NE(missing.body.find("not found: /calibration.yaml (the live view serves /,"), std::string::npos) << missing.body;
+  EXPECT_NE(missing.body.find("not found: /calibration.yaml (the live view serves /,"), std::string::npos)
+      << missing.body;
   EXPECT_EQ(get(port, "/../etc/passwd").status, 404);
   HttpResponse image = get(port, "/roi.png");
   EXPECT_EQ(image.status, 404);
   EXPECT_NE(image.body.find("the synthetic source has no camera"), std::string::npos);
-  // Malformed HTTP: libmicrohttpd's own answers (a line that is not a request line at all is closed unanswered).
+  // Malformed HTTP: libmicrohttpd's own answers (a line that is not a request line at all is closed
+  // unanswered).
   HttpResponse malformed = http(port, "GET / HTTP/1.1\r\nHost: x\r\nNoColon\r\n\r\n");
   EXPECT_EQ(malformed.status, 400);
   EXPECT_NE(malformed.body.find("syntactically incorrect"), std::string::npos) << malformed.body;
@@ -233,8 +238,8 @@ TEST_F(LiveViewHttp, ABrowserThatStopsReadingIsDroppedAndNeverDelaysThePoses) {
   }
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(dropped) << "the stalled stream was not dropped in " << elapsed << " s\n" << daemon_->log();
-  std::printf("stalled stream dropped after %.1f s; %llu poses to the subscriber meanwhile, %llu gaps\n", elapsed,
-              static_cast<unsigned long long>(poses), static_cast<unsigned long long>(gaps));
+  std::printf("stalled stream dropped after %.1f s; %llu poses to the subscriber meanwhile, %llu gaps\n",
+              elapsed, static_cast<unsigned long long>(poses), static_cast<unsigned long long>(gaps));
   EXPECT_EQ(gaps, 0u);
   EXPECT_GT(poses / elapsed, 80.0);  // the 100 frames/s, not slowed
   EXPECT_GT(reader_events, 0u);

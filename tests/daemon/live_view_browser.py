@@ -8,7 +8,8 @@ Checks, each by polling with a generous deadline (never a fixed sleep): the page
 yaw shown is the protocol's yaw of the same pose to the display's 4 decimals; the centroid mark sits on the spot of
 the image it is drawn on, and that image's centroid is the protocol's u, v for its frame; when the simulator's
 inclinometer goes silent the inclinometer's row turns red with the reason status gives, within 2 s. Saves
-live-view.png (all good) and live-view-inclinometer-silent.png. Prints one JSON line of figures; exit 0 on success.
+live-view.png (all good), live-view-inclinometer-silent.png and live-view-whole-frame.png (the whole frame asked for,
+the mark on the spot there too). Prints one JSON line of figures; exit 0 on success.
 """
 import json
 import math
@@ -104,10 +105,10 @@ def main():
 
         # The centroid mark on the spot: the drawn mark against the image's own bright-spot centroid (computed in
         # the page from the very bitmap drawn), and the image's centroid against the protocol's pose of its frame.
-        def measured():
+        def measured(kind="roi"):
             return js("""
               const L = window.tsLive;
-              if (!L.image || !L.mark) return null;
+              if (!L.image || !L.mark || L.image.meta.kind !== arguments[0]) return null;
               const b = L.image.bitmap, k = L.image.k;
               const c = new OffscreenCanvas(b.width, b.height), g = c.getContext('2d');
               g.drawImage(b, 0, 0);
@@ -125,7 +126,7 @@ def main():
                 if (w > 0) { s += w; su += w * u; sv += w * v; }
               }
               return {cx: (su / s + 0.5) * k, cy: (sv / s + 0.5) * k, mark: L.mark, k: k, meta: L.image.meta};
-            """)
+            """, kind)
         r = wait_for("the camera image with its centroid mark", measured, 30)
         dx, dy = r["mark"]["x"] - r["cx"], r["mark"]["y"] - r["cy"]
         off_px = math.hypot(dx, dy) / r["k"]  # in image pixels
@@ -175,6 +176,16 @@ def main():
         os.close(fd)
         wait_for("the inclinometer good again", lambda: js(
             "return document.getElementById('dev-inclinometer').className") == "good", 20)
+
+        # The whole frame on request, downscaled, with the mark still on the spot.
+        driver.find_element("id", "whole").click()
+        r = wait_for("the whole frame with its centroid mark", lambda: measured("frame"), 30)
+        off_px = math.hypot(r["mark"]["x"] - r["cx"], r["mark"]["y"] - r["cy"]) / r["k"]
+        figures["whole_frame_scale"] = r["meta"]["scale"]
+        figures["whole_frame_mark_off_spot_px"] = round(off_px, 3)
+        if off_px > 0.5:
+            fail("on the whole frame the mark is %.2f image pixels from the spot (%s)" % (off_px, json.dumps(r)))
+        driver.save_screenshot(os.path.join(shots, "live-view-whole-frame.png"))
         figures["events"] = js("return window.tsLive.events")
         print(json.dumps(figures), flush=True)
     finally:

@@ -1,6 +1,7 @@
-// The live view in a real browser (issue #17): tsattituded on the virtual sensor (tsattitude-sim devices --bench
-// --motion, with its control FIFO), the page opened in headless Chromium by Selenium (live_view_browser.py says
-// what it checks). The screenshots go into the build folder (build/<preset>/live-view*.png).
+// The live view in a real browser (issue #17): tsattituded on the virtual sensor (tsattitude-sim devices
+// --bench
+// --motion, with its control FIFO), the page opened in headless Chromium by Selenium (live_view_browser.py
+// says what it checks). The screenshots go into the build folder (build/<preset>/live-view*.png).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -43,12 +44,13 @@ TEST(LiveViewBrowser, ThePageShowsTheSensorLiveAndItsFaultsInRed) {
       << daemon.log();
   const std::string shots = std::string(TSATTITUDE_BIN_DIR) + "/..";
   int code = -1;
-  // Generous: Chromium's first start on a loaded 2-core machine takes seconds; every wait inside has its deadline.
-  const std::string out = run("timeout 240 /usr/bin/python3 " + std::string(TSATTITUDE_SOURCE_DIR) +
-                                  "/tests/daemon/live_view_browser.py http://127.0.0.1:" +
-                                  std::to_string(daemon.httpPort()) + "/ " + std::to_string(daemon.port()) + " " +
-                                  dir + "/control " + shots,
-                              &code);
+  // Generous: Chromium's first start on a loaded 2-core machine takes seconds; every wait inside has its
+  // deadline.
+  const std::string out =
+      run("timeout 240 /usr/bin/python3 " + std::string(TSATTITUDE_SOURCE_DIR) +
+              "/tests/daemon/live_view_browser.py http://127.0.0.1:" + std::to_string(daemon.httpPort()) +
+              "/ " + std::to_string(daemon.port()) + " " + dir + "/control " + shots,
+          &code);
   std::printf("%s", out.c_str());
   EXPECT_EQ(code, 0) << out << "\n--- daemon:\n" << daemon.log();
   EXPECT_EQ(daemon.terminate(), 0) << daemon.log();

@@ -1,13 +1,14 @@
-// HttpServer: the live view's HTTP port (docs/protocol.md "HTTP"), libmicrohttpd driven by the daemon's own event
-// loop: MHD runs without threads of its own (external polling, its epoll fd watched by the loop, MHD_run() called
-// when it is readable and at every broadcast), so every callback runs on the loop's thread and nothing blocks
-// (MHD's sockets are non-blocking). GET and HEAD only: the view is read-only; anything else gets 405.
+// HttpServer: the live view's HTTP port (docs/protocol.md "HTTP"), libmicrohttpd driven by the daemon's own
+// event loop: MHD runs without threads of its own (external polling, its epoll fd watched by the loop,
+// MHD_run() called when it is readable and at every broadcast), so every callback runs on the loop's thread
+// and nothing blocks (MHD's sockets are non-blocking). GET and HEAD only: the view is read-only; anything
+// else gets 405.
 //
-// Server-sent event streams: each stream has its own output queue; broadcast() appends an event to every queue and
-// MHD sends what the socket takes. A stream whose queue exceeds max_event_queue_bytes, or has not been emptied for
-// max_event_lag_ns (a browser that stopped reading, or reads slower than the events come), is dropped, so it never
-// delays the loop or the other clients; the kernel's send buffer for every connection is fixed at
-// socket_send_buffer_bytes so that a stalled stream reaches those limits within seconds.
+// Server-sent event streams: each stream has its own output queue; broadcast() appends an event to every
+// queue and MHD sends what the socket takes. A stream whose queue exceeds max_event_queue_bytes, or has not
+// been emptied for max_event_lag_ns (a browser that stopped reading, or reads slower than the events come),
+// is dropped, so it never delays the loop or the other clients; the kernel's send buffer for every connection
+// is fixed at socket_send_buffer_bytes so that a stalled stream reaches those limits within seconds.
 // Lifetime: start() … destruction, on the loop's thread; the loop outlives the server.
 #pragma once
 

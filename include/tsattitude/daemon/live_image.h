@@ -1,12 +1,12 @@
-// LiveImage: what the camera sees, for the live view (docs/daemon.md "The live view"), kept out of the frame path.
-// The camera thread offers every frame with its spot result; at most once per `interval` (200 ms: the page's
-// 5 updates a second) the region around the spot (kRoiSide² pixels, its raw words) is copied into a preallocated
-// buffer under a mutex held only for that copy, and — while someone has asked for it within the last few seconds
-// — at most once a second the whole frame. An encoder thread of its own turns the copies into 8-bit greyscale PNG
-// (the whole frame downscaled to at most kWholeMaxSide), so neither the camera thread nor the event loop ever
-// encodes. The loop takes the latest encoded images (shared, immutable) without waiting for an encoding.
-// Lifetime: start() … stop() (or destruction); offer() from one camera thread, the rest from the loop's thread.
-// Units: pixels of the camera frame (docs/math.md convention), DN.
+// LiveImage: what the camera sees, for the live view (docs/daemon.md "The live view"), kept out of the frame
+// path. The camera thread offers every frame with its spot result; at most once per `interval` (200 ms: the
+// page's 5 updates a second) the region around the spot (kRoiSide² pixels, its raw words) is copied into a
+// preallocated buffer under a mutex held only for that copy, and — while someone has asked for it within the
+// last few seconds — at most once a second the whole frame. An encoder thread of its own turns the copies
+// into 8-bit greyscale PNG (the whole frame downscaled to at most kWholeMaxSide), so neither the camera
+// thread nor the event loop ever encodes. The loop takes the latest encoded images (shared, immutable)
+// without waiting for an encoding. Lifetime: start() … stop() (or destruction); offer() from one camera
+// thread, the rest from the loop's thread. Units: pixels of the camera frame (docs/math.md convention), DN.
 #pragma once
 
 #include <atomic>
@@ -44,7 +44,8 @@ class LiveImage {
   void stop();
 
   // Camera thread: one atomic load per frame when nothing is due.
-  void offer(const spot::ImageView& frame, const spot::SpotResult& spot, std::uint64_t frame_seq, MonoNs now_ns);
+  void offer(const spot::ImageView& frame, const spot::SpotResult& spot, std::uint64_t frame_seq,
+             MonoNs now_ns);
 
   // Loop thread. wholeFrame() also asks for whole frames for the next few seconds.
   std::shared_ptr<const EncodedImage> roi() const;
@@ -68,7 +69,7 @@ class LiveImage {
 
   const MonoNs interval_ns_;
   std::atomic<MonoNs> next_roi_ns_{0};
-  MonoNs next_whole_ns_ = 0;                  // camera thread only
+  MonoNs next_whole_ns_ = 0;                   // camera thread only
   std::atomic<MonoNs> whole_wanted_until_{0};  // set by the loop
   std::mutex mutex_;                           // pending_*, cv_, stop_
   std::condition_variable cv_;

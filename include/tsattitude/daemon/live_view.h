@@ -1,8 +1,9 @@
-// LiveView: the browser's live view of the sensor (docs/daemon.md "The live view", docs/protocol.md "HTTP"): the
-// page (index.html, live.js, live.css from the installed web folder, read once at start), JSON endpoints that
-// answer what the protocol's `status` and `pose` answer, the camera's images from LiveImage, and an event stream
-// with the state 5 times a second (kTickNs) and the trend of the last minutes. Read-only: nothing it serves
-// changes the daemon. Runs on the loop's thread; the state comes from the daemon through `Sources`, called there.
+// LiveView: the browser's live view of the sensor (docs/daemon.md "The live view", docs/protocol.md "HTTP"):
+// the page (index.html, live.js, live.css from the installed web folder, read once at start), JSON endpoints
+// that answer what the protocol's `status` and `pose` answer, the camera's images from LiveImage, and an
+// event stream with the state 5 times a second (kTickNs) and the trend of the last minutes. Read-only:
+// nothing it serves changes the daemon. Runs on the loop's thread; the state comes from the daemon through
+// `Sources`, called there.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -44,7 +45,8 @@ class LiveView {
   // For status.clients: open event streams, dropped streams, connections.
   nlohmann::json clientsJson() const;
 
-  // The folder the page's files are read from: beside the program, as installed (BINDIR/../share/tsattitude/web).
+  // The folder the page's files are read from: beside the program, as installed
+  // (BINDIR/../share/tsattitude/web).
   static std::string webDir();
 
  private:
