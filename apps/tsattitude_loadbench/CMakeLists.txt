@@ -7,4 +7,4 @@ target_link_libraries(tsattitude_loadbench PRIVATE tsattitude::base nlohmann_jso
   Threads::Threads tsattitude_warnings)
 target_compile_definitions(tsattitude_loadbench PRIVATE TSATTITUDE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   TSATTITUDE_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data")
-add_dependencies(tsattitude_loadbench tsattituded)
+add_dependencies(tsattitude_loadbench tsattituded tsattitude-sim)

@@ -1,8 +1,11 @@
-// tsattitude_loadbench [--seconds S] [--subscribers N] [--query-threads T]: starts tsattituded with its synthetic
-// source at 100 frames/s on loopback and measures, in phases: (1) idle serving: frame-to-pose latency p50/p99 (as
-// the daemon measures it, camera hand-over → pose published to every subscriber) and the daemon's CPU share from
-// /proc/PID/stat; (2) the same with N subscribers at full rate, checking each receives every pose; (3) `pose`
-// queries per second from T closed-loop clients with their round-trip p50/p99. Prints a Markdown table.
+// tsattitude_loadbench [--seconds S] [--subscribers N] [--query-threads T] [--source synthetic|virtual-sensor]
+// [--no-live-view]: starts tsattituded with its synthetic source at 100 frames/s on loopback (or on the virtual
+// sensor, tsattitude-sim devices --bench --motion: real GigE frames, the spot finder, the live view's images) and
+// measures, in phases: (1) idle serving: frame-to-pose latency p50/p99 (as the daemon measures it, camera
+// hand-over → pose published to every subscriber) and the daemon's CPU share from /proc/PID/stat; (1b) the same
+// with the live view open in headless Chromium (its HTTP port is on in both; the page's event stream, images and
+// drawing in the second); (2) N subscribers at full rate, checking each receives every pose; (3) `pose` queries per
+// second from T closed-loop clients with their round-trip p50/p99. Prints a Markdown table.
 #include <CLI/CLI.hpp>
 
 #include <unistd.h>
@@ -15,7 +18,11 @@
 #include <thread>
 #include <vector>
 
-#include "daemon/daemon_harness.h"
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include "daemon/daemon_sim_harness.h"
 
 namespace tsattitude::testing {
 namespace {
@@ -56,22 +63,91 @@ Phase measure(DaemonProcess& d, LineClient& control, double seconds) {
   return p;
 }
 
-int run(double seconds, int subscribers, int query_threads) {
+// Headless Chromium showing `url`, in a process group of its own (it starts several processes), until stopped.
+class Browser {
+ public:
+  Browser(const std::string& url, const std::string& dir) {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::setpgid(0, 0);
+      const int null = ::open("/dev/null", O_WRONLY);
+      ::dup2(null, 1);
+      ::dup2(null, 2);
+      const std::string profile = "--user-data-dir=" + dir + "/chromium";
+      ::execl("/usr/bin/chromium", "chromium", "--headless=new", "--no-sandbox", "--disable-gpu",
+              "--disable-dev-shm-usage", "--remote-debugging-port=0", "--window-size=1500,1350", profile.c_str(),
+              url.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    ::setpgid(pid_, pid_);
+  }
+  ~Browser() {
+    if (pid_ <= 0) return;
+    ::kill(-pid_, SIGTERM);
+    int st = -1;
+    if (!waitFor([&] { return ::waitpid(pid_, &st, WNOHANG) == pid_; }, 10)) {
+      ::kill(-pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  Browser(const Browser&) = delete;
+  Browser& operator=(const Browser&) = delete;
+
+ private:
+  pid_t pid_ = -1;
+};
+
+int run(double seconds, int subscribers, int query_threads, const std::string& source, bool live_view) {
   const std::string dir = tempDir();
-  DaemonProcess d(dir, "calibration: " + std::string(TSATTITUDE_TEST_DATA_DIR) +
-                           "/bench-seed1/truth-calibration.yaml\nsource: synthetic\n"
-                           "synthetic: {frame_rate_hz: 100}\nserver: {port: 0, max_clients: 256}\n");
+  std::unique_ptr<SimProcess> sim;
+  std::string config;
+  const std::string http = "http: {enabled: true, port: 0}\n";
+  if (source == "virtual-sensor") {
+    sim = std::make_unique<SimProcess>(dir);
+    if (!sim->ready()) {
+      std::fprintf(stderr, "the virtual sensor did not start:\n%s\n", sim->log().c_str());
+      return 1;
+    }
+    config = sim->daemonConfig(http, "{port: 0, max_clients: 256}");
+  } else {
+    config = "calibration: " + std::string(TSATTITUDE_TEST_DATA_DIR) +
+             "/bench-seed1/truth-calibration.yaml\nsource: synthetic\n"
+             "synthetic: {frame_rate_hz: 100}\nserver: {port: 0, max_clients: 256}\n" + http;
+  }
+  DaemonProcess d(dir, config);
   if (d.port() <= 0) {
     std::fprintf(stderr, "tsattituded did not start:\n%s\n", d.log().c_str());
     return 1;
   }
   LineClient control(d.port());
-  waitFor([&] { return (*control.request("pose"))["pose"].is_object(); });
+  waitFor([&] { return (*control.request("pose"))["pose"].is_object(); }, 60);
+  const char* what = source == "virtual-sensor" ? "virtual sensor" : "100 frames/s";
   std::printf("| phase | frames/s | latency p50 | latency p99 | latency max | daemon CPU (one core) |\n");
   std::printf("| --- | --- | --- | --- | --- | --- |\n");
   const Phase idle = measure(d, control, seconds);
-  std::printf("| 100 frames/s, no subscriber | %.1f | %.0f µs | %.0f µs | %.0f µs | %.1f %% |\n", idle.rate_hz,
+  std::printf("| %s, no subscriber | %.1f | %.0f µs | %.0f µs | %.0f µs | %.1f %% |\n", what, idle.rate_hz,
               idle.p50_us, idle.p99_us, idle.max_us, 100 * idle.cpu_share);
+  if (live_view) {
+    Browser browser("http://127.0.0.1:" + std::to_string(d.httpPort()) + "/", dir);
+    const bool open = waitFor(
+        [&] {
+          auto s = control.request("status");
+          return s && (*s)["clients"]["http"]["streams"].get<int>() >= 1;
+        },
+        60);
+    if (!open) {
+      std::fprintf(stderr, "headless Chromium did not open the live view (/usr/bin/chromium)\n");
+      return 1;
+    }
+    const auto before = *control.request("status");
+    const Phase page = measure(d, control, seconds);
+    const auto after = *control.request("status");
+    std::printf("| %s, no subscriber, live view open (headless Chromium) | %.1f | %.0f µs | %.0f µs | %.0f µs | %.1f %% |\n",
+                what, page.rate_hz, page.p50_us, page.p99_us, page.max_us, 100 * page.cpu_share);
+    std::printf("\nlive view: %lld HTTP requests in the window (event stream, images), %d stream(s), %lld dropped\n",
+                after["clients"]["http"]["requests"].get<long long>() - before["clients"]["http"]["requests"].get<long long>(),
+                after["clients"]["http"]["streams"].get<int>(), after["clients"]["http"]["dropped"].get<long long>());
+  }
 
   // Subscribers: each a thread reading its stream and counting gaps in the sequence.
   std::atomic<bool> stop{false};
@@ -98,7 +174,7 @@ int run(double seconds, int subscribers, int query_threads) {
   received = 0;
   gaps = 0;
   const Phase subs = measure(d, control, seconds);
-  std::printf("| 100 frames/s, %d subscribers at full rate | %.1f | %.0f µs | %.0f µs | %.0f µs | %.1f %% |\n",
+  std::printf("| %s, %d subscribers at full rate | %.1f | %.0f µs | %.0f µs | %.0f µs | %.1f %% |\n", what,
               subscribers, subs.rate_hz, subs.p50_us, subs.p99_us, subs.max_us, 100 * subs.cpu_share);
   stop = true;
   for (auto& t : readers) t.join();
@@ -145,9 +221,15 @@ int main(int argc, char** argv) {
   CLI::App app{"tsattitude_loadbench: tsattituded's latency, CPU share, subscribers and query rate on loopback"};
   double seconds = 10;
   int subscribers = 64, threads = 2;
+  std::string source = "synthetic";
+  bool no_live_view = false;
   app.add_option("--seconds", seconds, "length of each measurement window")->capture_default_str();
   app.add_option("--subscribers", subscribers, "subscribed clients in phase 2")->capture_default_str();
   app.add_option("--query-threads", threads, "closed-loop pose clients in phase 3")->capture_default_str();
+  app.add_option("--source", source, "synthetic (100 frames/s) or virtual-sensor (tsattitude-sim devices --bench --motion)")
+      ->check(CLI::IsMember({"synthetic", "virtual-sensor"}))
+      ->capture_default_str();
+  app.add_flag("--no-live-view", no_live_view, "skip the phase with the live view open in headless Chromium");
   CLI11_PARSE(app, argc, argv);
-  return tsattitude::testing::run(seconds, subscribers, threads);
+  return tsattitude::testing::run(seconds, subscribers, threads, source, !no_live_view);
 }
