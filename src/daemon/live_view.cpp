@@ -100,7 +100,8 @@ Status LiveView::start() {
 
 nlohmann::json LiveView::clientsJson() const {
   if (!server_) return nullptr;
-  return {{"streams", server_->streams()},
+  return {{"images_encoded", image_ ? nlohmann::json(image_->encodedCount()) : nlohmann::json(nullptr)},
+          {"streams", server_->streams()},
           {"dropped", server_->streamsDropped()},
           {"connections", server_->connections()},
           {"requests", server_->requests()}};

@@ -218,6 +218,11 @@ TEST_F(LiveViewHttp, ABrowserThatStopsReadingIsDroppedAndNeverDelaysThePoses) {
   // The stalled browser: a small receive buffer, and it never reads.
   EventStream stalled(daemon_->httpPort(), 4096);
   LineClient status(daemon_->port());
+  auto frames_at = [&] {
+    auto st = status.request("status");
+    return st ? (*st)["frames"].get<std::uint64_t>() : 0;
+  };
+  const std::uint64_t frames0 = frames_at();
   std::uint64_t last_seq = 0, poses = 0, gaps = 0, reader_events = 0;
   const auto t0 = std::chrono::steady_clock::now();
   bool dropped = false;
@@ -241,7 +246,9 @@ TEST_F(LiveViewHttp, ABrowserThatStopsReadingIsDroppedAndNeverDelaysThePoses) {
   std::printf("stalled stream dropped after %.1f s; %llu poses to the subscriber meanwhile, %llu gaps\n",
               elapsed, static_cast<unsigned long long>(poses), static_cast<unsigned long long>(gaps));
   EXPECT_EQ(gaps, 0u);
-  EXPECT_GT(poses / elapsed, 80.0);  // the 100 frames/s, not slowed
+  // Every frame's pose reached the subscriber (all but those still on their way when the frames were counted).
+  const std::uint64_t frames = frames_at() - frames0;
+  EXPECT_GE(poses + 60, frames) << poses << " poses of " << frames << " frames";
   EXPECT_GT(reader_events, 0u);
   EXPECT_TRUE(stalled.client().closedByServer(20));
   // The reading one is still served.

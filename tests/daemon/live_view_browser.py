@@ -67,6 +67,7 @@ def main():
     figures = {}
     try:
         t0 = time.monotonic()
+        images0 = proto.request("status")["clients"]["http"]["images_encoded"]
         driver.get(url)
         js = driver.execute_script
         wait_for("the page's first events", lambda: (js("return window.tsLive ? window.tsLive.events : 0") or 0) >= 3, 60)
@@ -187,6 +188,12 @@ def main():
             fail("on the whole frame the mark is %.2f image pixels from the spot (%s)" % (off_px, json.dumps(r)))
         driver.save_screenshot(os.path.join(shots, "live-view-whole-frame.png"))
         figures["events"] = js("return window.tsLive.events")
+        # Images encoded at most 5 regions and 1 whole frame a second (outside the frame path, docs/daemon.md).
+        images = proto.request("status")["clients"]["http"]["images_encoded"] - images0
+        rate = images / (time.monotonic() - t0)
+        figures["images_encoded_per_s"] = round(rate, 2)
+        if rate > 6.5:
+            fail("%.1f images encoded a second (at most 5 regions and 1 whole frame)" % rate)
         print(json.dumps(figures), flush=True)
     finally:
         driver.quit()

@@ -87,6 +87,7 @@
       ["clients: protocol", c.protocol + " of " + c.protocol_max + " (dropped " + c.dropped + ", refused " + c.refused + ")"],
       ["clients: gpsd", c.gpsd === null ? "off" : c.gpsd],
       ["clients: live views", (h.streams !== undefined ? h.streams : "—") + " (dropped " + (h.dropped || 0) + ")"],
+      ["images encoded", h.images_encoded === null || h.images_encoded === undefined ? "none (no camera)" : h.images_encoded],
       ["uptime, CPU", fix(s.uptime_s, 0) + " s, " + fix(s.cpu_s, 1) + " s"],
     ]);
     const cal = s.calibration, lr = cal.last_reload;
