@@ -43,3 +43,14 @@ add_dependencies(daemon_reference_check_test tsattituded tsattitude-sim)
 tsattitude_add_test(daemon_timing_test SOURCES timing_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
   TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_timing_test tsattituded tsattitude-sim)
+# The live view in headless Chromium (Selenium, Debian's python3-selenium and chromium-driver) on the virtual
+# sensor; the screenshots go to the build folder. Release and asan only, like the other virtual-sensor tests (not
+# THREADED: Aravis's threads are invisible to ThreadSanitizer; and Chromium would run under none of the sanitizers
+# anyway: it is a separate program).
+tsattitude_add_test(daemon_live_view_browser_test SOURCES live_view_browser_test.cpp DEPS tsattitude::base
+  nlohmann_json::nlohmann_json TIMEOUT 300 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_live_view_browser_test tsattituded tsattitude-sim)
+# The live view's HTTP port (tsattituded on loopback, synthetic source): endpoints, errors, off, slow browsers.
+tsattitude_add_test(daemon_http_test SOURCES http_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
+  TIMEOUT 180 THREADED)
+add_dependencies(daemon_http_test tsattituded)
