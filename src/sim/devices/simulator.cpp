@@ -165,13 +165,11 @@ void SimulatorBase::run() {
       }
       pending_.pop_front();
     }
-    int timeout_ms = 200;
-    if (!pending_.empty()) {
-      timeout_ms = static_cast<int>(std::max<MonoNs>(0, (pending_.front().due_ns - now + 999'999) / 1'000'000));
-    }
-    if (down_ && back_at_ns_ != 0) {
-      timeout_ms = std::min(timeout_ms, static_cast<int>(std::max<MonoNs>(0, (back_at_ns_ - now) / 1'000'000 + 1)));
-    }
+    // Wait to the nanosecond for the next reply that is due (a poll timeout in whole milliseconds sent replies up
+    // to 1 ms late, a jitter a real instrument's latency does not have).
+    MonoNs timeout_ns = 200'000'000;
+    if (!pending_.empty()) timeout_ns = std::max<MonoNs>(0, pending_.front().due_ns - now);
+    if (down_ && back_at_ns_ != 0) timeout_ns = std::min(timeout_ns, std::max<MonoNs>(0, back_at_ns_ - now) + 1'000'000);
     pollfd fds[3];
     int nfds = 0;
     fds[nfds++] = pollfd{wake_read_.get(), POLLIN, 0};
@@ -184,7 +182,8 @@ void SimulatorBase::run() {
       listen_index = nfds;
       fds[nfds++] = pollfd{listener_.get(), POLLIN, 0};
     }
-    int rc = ::poll(fds, static_cast<nfds_t>(nfds), timeout_ms);
+    const timespec ts{static_cast<time_t>(timeout_ns / 1'000'000'000), static_cast<long>(timeout_ns % 1'000'000'000)};
+    int rc = ::ppoll(fds, static_cast<nfds_t>(nfds), &ts, nullptr);
     if (rc <= 0) continue;
     if (fds[0].revents & POLLIN) {
       char junk[64];
