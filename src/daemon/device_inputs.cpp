@@ -378,6 +378,7 @@ bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, bool have_
 }
 
 void DeviceInputs::stationThread() {
+  RoundTripFloor rtt_floor;  // for the stamps (sample_timing.h)
   devices::GeoComOptions options;
   devices::GeoComTotalStation ts(openLink(config_.total_station), options);
   bool tracking = false;
@@ -430,7 +431,7 @@ void DeviceInputs::stationThread() {
       continue;
     }
     StationSample s;
-    const Stamp at = polledStamp(config_.total_station.timing, t0, t1);
+    const Stamp at = polledStamp(config_.total_station.timing, t0, t1, rtt_floor.add(t1 - t0));
     s.t_ns = at.t_ns;
     s.sigma_t_ns = at.sigma_ns;
     s.hz_rad = m->hz_rad;
@@ -493,6 +494,7 @@ void DeviceInputs::stationThread() {
 }
 
 void DeviceInputs::inclinometerThread() {
+  RoundTripFloor rtt_floor;  // for the stamps (sample_timing.h)
   devices::InclinometerOptions options;
   if (auto p = devices::parseInclinometerProtocol(config_.inclinometer.protocol)) options.protocol = *p;
   if (options.protocol != devices::InclinometerProtocol::kNivel) {
@@ -510,7 +512,7 @@ void DeviceInputs::inclinometerThread() {
       continue;
     }
     InclinometerSample s;
-    const Stamp at = polledStamp(config_.inclinometer.timing, t0, t1);
+    const Stamp at = polledStamp(config_.inclinometer.timing, t0, t1, rtt_floor.add(t1 - t0));
     s.t_ns = at.t_ns;
     s.sigma_t_ns = at.sigma_ns;
     s.eta_rad = r->x_rad;

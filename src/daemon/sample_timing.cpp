@@ -6,11 +6,12 @@
 
 namespace tsattitude::daemon {
 
-Stamp polledStamp(const formats::SampleTiming& timing, MonoNs request_ns, MonoNs reply_ns) {
+Stamp polledStamp(const formats::SampleTiming& timing, MonoNs request_ns, MonoNs reply_ns, MonoNs min_rtt_ns) {
   const MonoNs rtt = std::max<MonoNs>(0, reply_ns - request_ns);
+  const MonoNs excess = min_rtt_ns > 0 ? std::max<MonoNs>(0, rtt - min_rtt_ns) : 0;
   MonoNs at = request_ns + rtt / 2;
-  if (timing.at == "request") at = request_ns;
-  if (timing.at == "reply") at = reply_ns;
+  if (timing.at == "request") at = request_ns + excess / 2;
+  if (timing.at == "reply") at = reply_ns - excess / 2;
   Stamp s;
   s.t_ns = at + static_cast<MonoNs>(std::llround(timing.latency_ms * 1e6));
   if (timing.sigma_ms >= 0) {
@@ -18,7 +19,16 @@ Stamp polledStamp(const formats::SampleTiming& timing, MonoNs request_ns, MonoNs
   } else {
     s.sigma_ns = timing.at == "midpoint" ? static_cast<double>(rtt) / std::sqrt(12.0) : 1e6;  // 1 ms unmeasured
   }
+  if (timing.at != "midpoint" && excess > 0) {
+    s.sigma_ns = std::sqrt(s.sigma_ns * s.sigma_ns + static_cast<double>(excess) * static_cast<double>(excess) / 12.0);
+  }
   return s;
+}
+
+MonoNs RoundTripFloor::add(MonoNs rtt_ns) {
+  rtts_.push_back(rtt_ns);
+  while (rtts_.size() > window_) rtts_.pop_front();
+  return *std::min_element(rtts_.begin(), rtts_.end());
 }
 
 DeviceClockMapper::DeviceClockMapper(double window_s, int buckets)

@@ -26,6 +26,20 @@ TEST(SampleTiming, PolledStampAtRequestMidpointOrReplyPlusLatency) {
   t.at = "reply";
   t.latency_ms = -4;
   EXPECT_EQ(polledStamp(t, 1'000'000, 13'000'000).t_ns, 9'000'000);
+  // A round trip 4 ms over the recent shortest (8 ms): the instant may have slipped by up to 4 ms, so the stamp
+  // moves 2 ms back from the reply and its σ grows by 4 ms / √12.
+  const Stamp slow = polledStamp(t, 1'000'000, 13'000'000, 8'000'000);
+  EXPECT_EQ(slow.t_ns, 7'000'000);
+  EXPECT_NEAR(slow.sigma_ns, std::sqrt(2e5 * 2e5 + 4e6 * 4e6 / 12.0), 1.0);
+  t.at = "midpoint";  // the midpoint's σ already spans the whole round trip
+  t.sigma_ms = -1;
+  EXPECT_NEAR(polledStamp(t, 1'000'000, 13'000'000, 8'000'000).sigma_ns, 12e6 / std::sqrt(12.0), 1.0);
+  RoundTripFloor floor(3);
+  EXPECT_EQ(floor.add(9), 9);
+  EXPECT_EQ(floor.add(5), 5);
+  EXPECT_EQ(floor.add(7), 5);
+  EXPECT_EQ(floor.add(8), 5);
+  EXPECT_EQ(floor.add(8), 7);  // the 5 has left the window of 3
 }
 
 TEST(SampleTiming, FreeRunningClockMappedByItsLowerEnvelope) {

@@ -3,7 +3,8 @@
 //
 //  * Polled instruments (total station, inclinometer): the request's send time, the reply's arrival or their
 //    midpoint (SampleTiming::at), plus a measured fixed latency. At the midpoint without a measured σ the instant
-//    is taken as uniform over the round trip: σ = round trip / √12.
+//    is taken as uniform over the round trip: σ = round trip / √12. At the request or the reply, a round trip
+//    longer than the recent shortest one says the instant may have slipped (polledStamp).
 //  * Frames: from the device's own timestamp where it has one. `realtime`: the device stamps on the host's wall
 //    clock (a PTP-synchronised camera; Aravis's fake camera), mapped with the current wall − monotonic offset.
 //    `free`: its own oscillator, mapped by DeviceClockMapper (below) as chrony and PTP map a remote clock: the
@@ -29,8 +30,23 @@ struct Stamp {
   double sigma_ns = 0;
 };
 
-// A polled reading requested at request_ns and answered at reply_ns (host monotonic).
-Stamp polledStamp(const formats::SampleTiming& timing, MonoNs request_ns, MonoNs reply_ns);
+// A polled reading requested at request_ns and answered at reply_ns (host monotonic). min_rtt_ns: the shortest
+// round trip seen lately (RoundTripFloor); the excess over it is time the instant may have slipped by (a request
+// read late by a busy instrument or host, a reply read late by us): at the request or the reply the stamp moves
+// by half the excess towards the other end and its σ grows by excess / √12. 0: no floor known.
+Stamp polledStamp(const formats::SampleTiming& timing, MonoNs request_ns, MonoNs reply_ns, MonoNs min_rtt_ns = 0);
+
+// The shortest round trip of the last `window` polls (as NTP keeps the least-delayed of its samples).
+class RoundTripFloor {
+ public:
+  explicit RoundTripFloor(size_t window = 64) : window_(window) {}
+  // Adds one round trip; returns the floor including it.
+  MonoNs add(MonoNs rtt_ns);
+
+ private:
+  size_t window_;
+  std::deque<MonoNs> rtts_;
+};
 
 // Maps a free-running device clock onto the host's monotonic clock. Each frame gives a pair (device time, host
 // time that is never earlier than the device time's true host instant: arrival less the transfer). Over the last
