@@ -98,14 +98,15 @@ class SimProcess {
            "  inclinometer: {port: " + get("inclinometer") + ", protocol: " + get("inclinometer_protocol") +
            ", baud: 9600, " + instrumentTiming() + "}\n"
            "  camera: {source: \"" + get("camera") + "\", timing: {clock: " + get("camera_clock") +
-           ", marks: " + get("camera_marks") + ", sigma_ms: 0.1}}\n" + kSimNoise +
+           ", marks: " + get("camera_marks") + ", sigma_ms: 0.05}}\n" + kSimNoise +
            "server: " + server + "\n"
            "gpsd: " + gpsd + "\n" + extra;
   }
 
   // When the simulated instruments measure, as the simulator's JSON line says (docs/daemon.md "Timing"): at the
-  // request, known to the pty's wake-up (0.2 ms).
-  std::string instrumentTiming() const { return "timing: {at: " + get("instrument_timing") + ", sigma_ms: 0.2}"; }
+  // request, known to the simulator's wake-up on the pty (0.1 ms; a late wake-up shows as a longer round trip,
+  // which the daemon adds: sample_timing.h). The camera's stamp is its wall clock to the µs: 0.05 ms.
+  std::string instrumentTiming() const { return "timing: {at: " + get("instrument_timing") + ", sigma_ms: 0.1}"; }
 
   // The simulators' noise, as docs/simulator.md gives it: station 4.85e-6 rad (1.0″) per angle and 0.6 mm on the
   // distance, inclinometer 0.0025° per axis; the spot: the simulated camera's Gaussian spot (σ 1.5 px, 2e5 e⁻ on
