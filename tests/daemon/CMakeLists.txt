@@ -40,8 +40,10 @@ add_dependencies(daemon_devices_fault_test tsattituded tsattitude-sim)
 tsattitude_add_test(daemon_reference_check_test SOURCES reference_check_test.cpp DEPS tsattitude::base
   nlohmann_json::nlohmann_json TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_reference_check_test tsattituded tsattitude-sim)
+# CPU_BOUND: one at a time with the bench runs, whose 200 fps rendering would otherwise take the cores from the
+# virtual sensor it times.
 tsattitude_add_test(daemon_timing_test SOURCES timing_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
-  TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
+  TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback CPU_BOUND)
 add_dependencies(daemon_timing_test tsattituded tsattitude-sim)
 # The live view in headless Chromium (Selenium, Debian's python3-selenium and chromium-driver) on the virtual
 # sensor; the screenshots go to the build folder. Release and asan only, like the other virtual-sensor tests (not

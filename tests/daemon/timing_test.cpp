@@ -4,19 +4,44 @@
 //  * the normalised error rms (error / served σ) must lie within 0.85–1.15: the σ neither hides the errors nor
 //    overstates them, timing included;
 //  * the error regressed on the true rate (error = a + b · rate) gives b, the time offset between what a pose says
-//    and the instant it measured: within ±0.5 ms, or 6 standard errors of b where the noise allows no better
-//    (pitch and roll at the demo's rates: the inclinometer's 0.0025° over 25 s pins b to about ±1 ms).
+//    and the instant it measured: the yaw within ±0.5 ms, pitch and roll within ±1 ms (below), or 5 standard
+//    errors of b where the noise allows no better (the inclinometer's 0.0025° over 25 s pins b to ±1–3 ms at the
+//    demo's rates).
 // Statistics: ≈ 2500 poses a window; the rms of N Gaussian draws is 1 ± 1/√(2N) = 1 ± 0.014 (poses sharing one
-// station or inclinometer sample are correlated, so a few times that), far inside ±0.15; b's standard error is
-// σ / (sd(rate) · √N) ≈ 0.1 ms for the yaw at the slower motion (σ 3e-4°, sd(rate) ≥ 0.04°/s over 25 s).
+// station or inclinometer sample are correlated, so a few times that), far inside ±0.15; b's standard error
+// (blockStandardError) is ≈ 0.1–0.2 ms for the yaw at the slower motion (σ 3e-4°, sd(rate) ≥ 0.04°/s over 25 s).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include "daemon_sim_harness.h"
 
 namespace tsattitude::testing {
 namespace {
+
+// The standard error of the slope of error on rate, from the regression of 0.5 s block means: poses are not
+// independent (those between the same two instrument samples share them; a loaded machine's timing drifts for
+// tenths of a second), block means over 0.5 s nearly are. (Run to run, the poses' slope scattered four times more
+// than the iid standard error said.)
+double blockStandardError(const std::vector<std::array<double, 3>>& samples) {
+  std::vector<std::array<double, 2>> blocks;  // mean rate, mean error
+  for (size_t i = 0; i < samples.size();) {
+    double r = 0, e = 0;
+    size_t j = i;
+    for (; j < samples.size() && samples[j][0] < samples[i][0] + 0.5; ++j) r += samples[j][1], e += samples[j][2];
+    blocks.push_back({r / double(j - i), e / double(j - i)});
+    i = j;
+  }
+  double n = 0, sr = 0, se = 0, srr = 0, sre = 0, see = 0;
+  for (const auto& [r, e] : blocks) n += 1, sr += r, se += e, srr += r * r, sre += r * e, see += e * e;
+  const double det = n * srr - sr * sr;
+  if (n < 10 || det <= 0) return INFINITY;
+  const double b = (n * sre - sr * se) / det, c = (se - b * sr) / n;
+  const double resid2 = std::max(0.0, see - c * se - b * sre) / (n - 2);
+  return std::sqrt(resid2 * n / det);
+}
 
 struct Motion {
   const char* name;
@@ -54,6 +79,7 @@ TEST_P(DevicesTiming, NormalisedErrorsNearOneAndNoTimeOffset) {
     double sum_z2 = 0;
     // Least squares of error on rate: sums for a + b · rate.
     double n = 0, sr = 0, se = 0, srr = 0, sre = 0, see = 0, max_rate = 0;
+    std::vector<std::array<double, 3>> samples;  // time (s), rate, error; in time order
   } ax[3];
   for (const auto& p : poses) {
     const MonoNs t = p["mono_ns"].get<MonoNs>();
@@ -67,6 +93,7 @@ TEST_P(DevicesTiming, NormalisedErrorsNearOneAndNoTimeOffset) {
       a.sum_z2 += (err / sigma) * (err / sigma);
       a.n += 1, a.sr += rate, a.se += err, a.srr += rate * rate, a.sre += rate * err, a.see += err * err;
       a.max_rate = std::max(a.max_rate, std::abs(rate));
+      a.samples.push_back({static_cast<double>(t) * 1e-9, rate, err});
     }
   }
   ASSERT_GE(ax[0].n, 1000.0);
@@ -75,12 +102,12 @@ TEST_P(DevicesTiming, NormalisedErrorsNearOneAndNoTimeOffset) {
     const double rms = std::sqrt(a.sum_z2 / a.n);
     const double det = a.n * a.srr - a.sr * a.sr;
     ASSERT_GT(det, 0.0) << axes[k];
-    const double b = (a.n * a.sre - a.sr * a.se) / det, c = (a.se - b * a.sr) / a.n;
-    // b's standard error from the residuals as if the poses were independent; poses between the same two
-    // inclinometer or station samples are not, so 6 of these are about 4 real σ.
-    const double resid2 = std::max(0.0, a.see - c * a.se - b * a.sre) / (a.n - 2);
-    const double se_ms = std::sqrt(resid2 * a.n / det) * 1e3, offset_ms = b * 1e3;
-    const double bound_ms = std::max(0.5, 6 * se_ms);
+    const double b = (a.n * a.sre - a.sr * a.se) / det;
+    const double se_ms = blockStandardError(a.samples) * 1e3, offset_ms = b * 1e3;
+    // Yaw ±0.5 ms. Pitch and roll follow the inclinometer, which the virtual sensor reads when its thread wakes to
+    // the request: on a loaded machine later than the request's send time, and the round trip tells the daemon
+    // only about half of that (sample_timing.h): six loaded runs gave −0.65…+0.34 ms at 1°/s, so ±1 ms.
+    const double bound_ms = std::max(k == 0 ? 0.5 : 1.0, 5 * se_ms);
     std::printf("%s motion, %s: %zu poses, largest rate %.3f deg/s, normalised rms %.3f, time offset %+.3f ms "
                 "(standard error %.3f ms, bound %.2f ms)\n",
                 m.name, axes[k], poses.size(), a.max_rate, rms, offset_ms, se_ms, bound_ms);
