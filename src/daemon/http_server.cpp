@@ -43,7 +43,8 @@ struct HttpServer::Impl {
     if (mhd != nullptr) MHD_run(mhd);
   }
 
-  static void logger(void*, const char* fmt, va_list ap) {
+  // libmicrohttpd's printf-style messages (clang's -Wformat-nonliteral: fmt is the library's format argument).
+  __attribute__((format(printf, 2, 0))) static void logger(void*, const char* fmt, va_list ap) {
     char buf[512];
     std::vsnprintf(buf, sizeof buf, fmt, ap);
     std::string m(buf);
