@@ -23,6 +23,7 @@ const char* name(RequestKind k) {
     case RequestKind::kHistory: return "history";
     case RequestKind::kSubscribe: return "subscribe";
     case RequestKind::kUnsubscribe: return "unsubscribe";
+    case RequestKind::kStation: return "station";
     case RequestKind::kEmpty: break;
   }
   std::abort();
@@ -48,9 +49,14 @@ void check(std::string_view line) {
   nlohmann::json j{{"request", name(q.kind)}};
   if (q.kind == RequestKind::kHistory) j["n"] = q.history_n;
   if (q.kind == RequestKind::kSubscribe && q.max_rate_hz) j["max_rate_hz"] = *q.max_rate_hz;
+  if (q.kind == RequestKind::kStation) {
+    if (q.station_check) j["check"] = true;
+    if (q.station_reload) j["reload"] = true;
+  }
   auto again = daemon::parseProtocolRequest(j.dump());
   if (!again || again->kind != q.kind || again->history_n != q.history_n || again->max_rate_hz != q.max_rate_hz ||
-      again->min_interval_ns != q.min_interval_ns) {
+      again->min_interval_ns != q.min_interval_ns || again->station_check != q.station_check ||
+      again->station_reload != q.station_reload) {
     std::abort();
   }
 }
