@@ -180,7 +180,7 @@ void serialDevice(Reader& rd, const YAML::Node& n, const std::string& field, Ser
   if (d->protocol.empty()) return rd.fail(n, field + ".protocol", "missing");
   if (d->baud == 0) return rd.fail(n, field + ".baud", "missing");
   rd.oneOf(n, field, "protocol", d->protocol, protocols);
-  sampleTiming(rd, n["timing"], field + ".timing", &d->timing);
+  if (!rd.failed()) sampleTiming(rd, n["timing"], field + ".timing", &d->timing);
 }
 
 void stationMap(Reader& rd, const YAML::Node& st, StationConfig* out) {
@@ -309,7 +309,7 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
         rd.oneOf(cam, "devices.camera", "source", kind, {"aravis", "v4l2", "replay"});
       }
     }
-    cameraTiming(rd, cam["timing"], "devices.camera.timing", &c.camera.timing);
+    if (!rd.failed()) cameraTiming(rd, cam["timing"], "devices.camera.timing", &c.camera.timing);
   }
 
   const YAML::Node syn = root["synthetic"];
