@@ -180,8 +180,6 @@ struct Daemon::Impl {
   nlohmann::json poseReply() const;
   nlohmann::json liveSetup() const;
   nlohmann::json deviceJson(const DeviceRecord& d, MonoNs now) const;
-  std::string gpsdVersion() const;
-  std::string gpsdDevices() const;
   void statusTick();
   void startSynthetic();
   void syncDeviceHealth();
@@ -294,7 +292,7 @@ Status Daemon::Impl::init() {
     TcpServer::Handlers gh;
     gh.on_connect = [this](ClientId id) {
       gpsd_clients[id] = {};
-      gpsd->send(id, gpsdVersion());  // gpsd greets every client with VERSION
+      gpsd->send(id, gpsdVersion(TSATTITUDE_VERSION));  // gpsd greets every client with VERSION
     };
     gh.on_line = [this](ClientId id, std::string_view text) { onGpsdLine(id, text); };
     gh.on_disconnect = [this](ClientId id) { gpsd_clients.erase(id); };
@@ -707,17 +705,6 @@ nlohmann::json Daemon::Impl::liveSetup() const {
           {"images", live_image != nullptr}};
 }
 
-std::string Daemon::Impl::gpsdVersion() const {
-  // gpsd 3.25's protocol level (docs/devices.md B §4.1), so clients built against it do not warn.
-  return std::string("{\"class\":\"VERSION\",\"release\":\"tsattitude-") + TSATTITUDE_VERSION +
-         "\",\"rev\":\"" TSATTITUDE_VERSION "\",\"proto_major\":3,\"proto_minor\":15}\r\n";
-}
-
-std::string Daemon::Impl::gpsdDevices() const {
-  return "{\"class\":\"DEVICES\",\"devices\":[{\"class\":\"DEVICE\",\"path\":\"" + gpsd_device +
-         "\",\"driver\":\"tsattitude\",\"activated\":\"" + isoUtc(wallNowNs(), 3) + "\",\"flags\":1,\"native\":0}]}\r\n";
-}
-
 void Daemon::Impl::onGpsdLine(ClientId id, std::string_view text) {
   for (const GpsdRequest& r : parseGpsdRequests(text)) {
     switch (r.kind) {
@@ -725,22 +712,18 @@ void Daemon::Impl::onGpsdLine(ClientId id, std::string_view text) {
         GpsdClient& g = gpsd_clients[id];
         g.watching = r.watch_enable;
         const bool json = r.watch_json.value_or(g.watching);
-        gpsd->send(id, gpsdDevices());
-        gpsd->send(id, std::string("{\"class\":\"WATCH\",\"enable\":") + (g.watching ? "true" : "false") +
-                           ",\"json\":" + (json ? "true" : "false") +
-                           ",\"nmea\":false,\"raw\":0,\"scaled\":false,\"timing\":false,\"split24\":false,"
-                           "\"pps\":false}\r\n");
+        gpsd->send(id, gpsdDevices(gpsd_device, wallNowNs()));
+        gpsd->send(id, gpsdWatch(g.watching, json));
         break;
       }
       case GpsdRequestKind::kVersion:
-        gpsd->send(id, gpsdVersion());
+        gpsd->send(id, gpsdVersion(TSATTITUDE_VERSION));
         break;
       case GpsdRequestKind::kDevices:
-        gpsd->send(id, gpsdDevices());
+        gpsd->send(id, gpsdDevices(gpsd_device, wallNowNs()));
         break;
       case GpsdRequestKind::kPoll:
-        gpsd->send(id, "{\"class\":\"POLL\",\"time\":\"" + isoUtc(wallNowNs(), 3) +
-                           "\",\"active\":1,\"tpv\":[],\"sky\":[]}\r\n");
+        gpsd->send(id, gpsdPoll(wallNowNs()));
         break;
       case GpsdRequestKind::kError:
         gpsd->send(id, gpsdErrorLine(r.message));

@@ -70,21 +70,70 @@ nlohmann::json poseToJson(const Pose& p) {
   return j;
 }
 
+namespace {
+// A value rounded to `digits` decimals: nlohmann writes the shortest form that reads back, so k/10^digits is
+// written with at most `digits` decimals, as gpsd's "%.3f" (without its trailing zeros).
+double decimals(double value, int digits) {
+  const double scale = std::pow(10.0, digits);
+  return std::round(value * scale) / scale;
+}
+// A gpsd report line: compact, "class" first (insertion order), CR LF.
+std::string gpsdLine(const nlohmann::ordered_json& report) {
+  return report.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\r\n";
+}
+}  // namespace
+
 std::string gpsdAtt(const Pose& p, const std::string& device) {
   // gpsd's json_att_dump: heading, pitch, roll "%.3f", yaw "%.2f"; heading in [0, 360).
-  double heading = std::fmod(p.body.ypr_deg[0], 360.0);
-  if (heading < 0) heading += 360.0;
   const Eigen::Vector3d& a = p.has_machine ? p.machine.ypr_deg : p.body.ypr_deg;
-  if (p.has_machine) {
-    heading = std::fmod(a[0], 360.0);
-    if (heading < 0) heading += 360.0;
-  }
-  char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "{\"class\":\"ATT\",\"device\":\"%s\",\"time\":\"%s\",\"heading\":%.3f,\"pitch\":%.3f,\"yaw\":%.2f,"
-                "\"roll\":%.3f}\r\n",
-                device.c_str(), isoUtc(p.utc_ns, 3).c_str(), heading, a[1], heading, a[2]);
-  return buf;
+  double heading = std::fmod(a[0], 360.0);
+  if (heading < 0) heading += 360.0;
+  return gpsdLine({{"class", "ATT"},
+                   {"device", device},
+                   {"time", isoUtc(p.utc_ns, 3)},
+                   {"heading", decimals(heading, 3)},
+                   {"pitch", decimals(a[1], 3)},
+                   {"yaw", decimals(heading, 2)},
+                   {"roll", decimals(a[2], 3)}});
+}
+
+std::string gpsdVersion(const std::string& release) {
+  // gpsd 3.25's protocol level (docs/devices.md B §4.1), so clients built against it do not warn.
+  return gpsdLine({{"class", "VERSION"},
+                   {"release", "tsattitude-" + release},
+                   {"rev", release},
+                   {"proto_major", 3},
+                   {"proto_minor", 15}});
+}
+
+std::string gpsdDevices(const std::string& device, std::int64_t activated_utc_ns) {
+  nlohmann::ordered_json one{{"class", "DEVICE"},
+                             {"path", device},
+                             {"driver", "tsattitude"},
+                             {"activated", isoUtc(activated_utc_ns, 3)},
+                             {"flags", 1},
+                             {"native", 0}};
+  return gpsdLine({{"class", "DEVICES"}, {"devices", nlohmann::ordered_json::array({one})}});
+}
+
+std::string gpsdWatch(bool enable, bool json) {
+  return gpsdLine({{"class", "WATCH"},
+                   {"enable", enable},
+                   {"json", json},
+                   {"nmea", false},
+                   {"raw", 0},
+                   {"scaled", false},
+                   {"timing", false},
+                   {"split24", false},
+                   {"pps", false}});
+}
+
+std::string gpsdPoll(std::int64_t utc_ns) {
+  return gpsdLine({{"class", "POLL"},
+                   {"time", isoUtc(utc_ns, 3)},
+                   {"active", 1},
+                   {"tpv", nlohmann::ordered_json::array()},
+                   {"sky", nlohmann::ordered_json::array()}});
 }
 
 }  // namespace tsattitude::daemon

@@ -16,7 +16,13 @@ std::string isoUtc(std::int64_t utc_ns, int digits);
 
 nlohmann::json poseToJson(const Pose& pose);
 
-// One gpsd ATT line (with CR LF) for a valid pose; device names the sensor.
+// The gpsd reports, each one line with CR LF, built through the JSON library (a device name with quotes or
+// control characters stays valid JSON). ATT for a valid pose (device names the sensor); VERSION; DEVICES with
+// the one device; WATCH's answer; POLL's (no TPV: tsattitude serves attitude, not fixes).
 std::string gpsdAtt(const Pose& pose, const std::string& device);
+std::string gpsdVersion(const std::string& release);
+std::string gpsdDevices(const std::string& device, std::int64_t activated_utc_ns);
+std::string gpsdWatch(bool enable, bool json);
+std::string gpsdPoll(std::int64_t utc_ns);
 
 }  // namespace tsattitude::daemon
