@@ -4,6 +4,8 @@
 // --json prints a JSON array instead, one object an image, with the 1σ of the centroid and the background too.
 // A file that cannot be read is reported on stderr (and as {"file", "error"} in JSON); the others are still
 // processed, and the exit status is 1 if any file failed.
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -37,28 +39,6 @@ std::string csvField(const std::string& text) {
   return quoted + "\"";
 }
 
-std::string jsonString(const std::string& text) {
-  std::string out = "\"";
-  for (unsigned char c : text) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += static_cast<char>(c);
-        }
-    }
-  }
-  return out + "\"";
-}
-
 std::string fixed(double value, int decimals) {
   if (!std::isfinite(value)) return "";
   char buf[64];
@@ -66,9 +46,16 @@ std::string fixed(double value, int decimals) {
   return buf;
 }
 
-std::string jsonNumber(double value, int decimals) {
-  std::string text = fixed(value, decimals);
-  return text.empty() ? "null" : text;
+// A number to `decimals` places (nlohmann writes the shortest form that reads back), null when not finite.
+nlohmann::ordered_json jsonNumber(double value, int decimals) {
+  if (!std::isfinite(value)) return nullptr;
+  const double scale = std::pow(10.0, decimals);
+  return std::round(value * scale) / scale;
+}
+
+// A file name that is not UTF-8 is written with U+FFFD in place of its bad bytes, never an exception.
+std::string dumpJson(const nlohmann::ordered_json& j) {
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 std::string csvLine(const std::string& file, const spot::SpotResult& r) {
@@ -80,17 +67,24 @@ std::string csvLine(const std::string& file, const spot::SpotResult& r) {
 }
 
 std::string jsonObject(const std::string& file, const spot::SpotResult& r) {
-  std::ostringstream out;
-  out << "{\"file\":" << jsonString(file) << ",\"u_px\":" << jsonNumber(r.u_px, 4)
-      << ",\"v_px\":" << jsonNumber(r.v_px, 4) << ",\"sigma_u_px\":" << jsonNumber(r.sigma_u_px, 5)
-      << ",\"sigma_v_px\":" << jsonNumber(r.sigma_v_px, 5) << ",\"peak\":" << jsonNumber(r.peak, 0)
-      << ",\"sum\":" << jsonNumber(r.sum, 1) << ",\"area_px\":" << r.area_px << ",\"snr\":" << jsonNumber(r.snr, 1)
-      << ",\"saturated_px\":" << r.saturated_px << ",\"flags\":" << jsonString(r.flagsText())
-      << ",\"valid\":" << (r.valid() ? "true" : "false") << ",\"background_dn\":" << jsonNumber(r.background_dn, 2)
-      << ",\"noise_dn\":" << jsonNumber(r.noise_dn, 3) << ",\"spot_sigma_px\":" << jsonNumber(r.spot_sigma_px, 3)
-      << ",\"peak_u_px\":" << r.peak_u_px << ",\"peak_v_px\":" << r.peak_v_px
-      << ",\"refined\":" << (r.refined ? "true" : "false") << "}";
-  return out.str();
+  return dumpJson({{"file", file},
+                   {"u_px", jsonNumber(r.u_px, 4)},
+                   {"v_px", jsonNumber(r.v_px, 4)},
+                   {"sigma_u_px", jsonNumber(r.sigma_u_px, 5)},
+                   {"sigma_v_px", jsonNumber(r.sigma_v_px, 5)},
+                   {"peak", jsonNumber(r.peak, 0)},
+                   {"sum", jsonNumber(r.sum, 1)},
+                   {"area_px", r.area_px},
+                   {"snr", jsonNumber(r.snr, 1)},
+                   {"saturated_px", r.saturated_px},
+                   {"flags", r.flagsText()},
+                   {"valid", r.valid()},
+                   {"background_dn", jsonNumber(r.background_dn, 2)},
+                   {"noise_dn", jsonNumber(r.noise_dn, 3)},
+                   {"spot_sigma_px", jsonNumber(r.spot_sigma_px, 3)},
+                   {"peak_u_px", r.peak_u_px},
+                   {"peak_v_px", r.peak_v_px},
+                   {"refined", r.refined}});
 }
 
 int runSpot(const SpotOptions& options) {
@@ -113,8 +107,7 @@ int runSpot(const SpotOptions& options) {
       ++failures;
       std::cerr << "tsattitude spot: " << image.message() << "\n";
       if (options.json) {
-        std::cout << (first ? "\n" : ",\n") << "{\"file\":" << jsonString(file)
-                  << ",\"error\":" << jsonString(image.message()) << "}";
+        std::cout << (first ? "\n" : ",\n") << dumpJson({{"file", file}, {"error", image.message()}});
         first = false;
       }
       continue;
