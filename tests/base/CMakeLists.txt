@@ -1,1 +1,1 @@
-tsattitude_add_test(base_test SOURCES base_test.cpp DEPS tsattitude::base)
+tsattitude_add_test(base_test SOURCES base_test.cpp hash_test.cpp DEPS tsattitude::base)
