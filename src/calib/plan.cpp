@@ -13,30 +13,7 @@ namespace {
 constexpr double kRadPerDeg = 0.017453292519943295;
 }
 
-std::vector<PlanPose> calibrationPlan(const std::string& name) {
-  if (name != "paper" && name != "roll") return {};
-  std::vector<PlanPose> poses;
-  poses.push_back({formats::Step::kReference, 0, 0, 0});
-  int row = 0;
-  for (int beta = -12; beta <= 12; beta += 2, ++row) {
-    for (int k = 0; k < 16; ++k) {
-      const int alpha = row % 2 == 0 ? -15 + 2 * k : 15 - 2 * k;
-      // Roll plan: the roll axis at −10° and +10° on alternate rows (one roll move a row). Rolling between the
-      // camera and the vertical axis separates φ from camera_from_table's turn about Z_R, which the paper's
-      // grid only tells apart through β.
-      const double gamma = name == "roll" ? (row % 2 == 0 ? -10.0 : 10.0) : 0.0;
-      poses.push_back({formats::Step::kImaging, double(alpha), double(beta), gamma});
-    }
-  }
-  row = 0;
-  for (int beta = -10; beta <= 10; beta += 5, ++row) {
-    for (int k = 0; k < 5; ++k) {
-      const int gamma = row % 2 == 0 ? -10 + 5 * k : 10 - 5 * k;
-      poses.push_back({formats::Step::kInclinometer, 0.0, double(beta), double(gamma)});
-    }
-  }
-  return poses;
-}
+std::vector<PlanPose> calibrationPlan(const std::string& name) { return formats::planGrid(name); }
 
 double tableTravelDeg(const std::vector<PlanPose>& poses) {
   double travel = 0;

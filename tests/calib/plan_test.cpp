@@ -4,27 +4,59 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
+#include <utility>
 
 #include "tsattitude/calib/calibrate.h"
 #include "tsattitude/calib/plan.h"
+#include "tsattitude/formats/plan_grid.h"
 #include "tsattitude/sim/bench.h"
 
 namespace tsattitude::calib {
 namespace {
 
-TEST(CalibPlan, TheSimulatedBenchDrivesThePlansPoses) {
+// x in −half..half and a whole number of steps from −half.
+bool onGrid(double x, double half, int step) { return x >= -half && x <= half && std::fmod(x + half, step) == 0.0; }
+
+// The one grid (formats/plan_grid.h) that calib plans and sim drives: its counts, its ranges, its steps, its order.
+TEST(PlanGrid, PaperAndRollAreThePapersGridsInSerpentineOrder) {
   for (const std::string name : {"paper", "roll"}) {
-    const auto plan = calibrationPlan(name);
-    const auto bench = sim::benchPlan(name);
-    ASSERT_EQ(plan.size(), bench.size()) << name;
-    for (size_t i = 0; i < plan.size(); ++i) {
-      EXPECT_EQ(plan[i].step, bench[i].step);
-      EXPECT_EQ(plan[i].alpha_deg, bench[i].alpha_deg);
-      EXPECT_EQ(plan[i].beta_deg, bench[i].beta_deg);
-      EXPECT_EQ(plan[i].gamma_deg, bench[i].gamma_deg);
+    const auto grid = formats::planGrid(name);
+    ASSERT_EQ(grid.size(), 1u + 208u + 25u) << name;
+    EXPECT_EQ(grid.front().step, formats::Step::kReference);
+    EXPECT_EQ(grid.front().alpha_deg, 0.0);
+    EXPECT_EQ(grid.front().beta_deg, 0.0);
+    EXPECT_EQ(grid.front().gamma_deg, 0.0);
+    std::set<std::pair<double, double>> imaging, inclinometer;
+    for (size_t i = 1; i < grid.size(); ++i) {
+      const auto& p = grid[i];
+      if (i <= 208) {
+        ASSERT_EQ(p.step, formats::Step::kImaging) << name << " pose " << i;
+        EXPECT_TRUE(imaging.insert(std::make_pair(p.alpha_deg, p.beta_deg)).second) << name << " pose " << i << " twice";
+        // α −15..15 (the odd degrees), β −12..12 (the even ones): 2° steps.
+        EXPECT_TRUE(onGrid(p.alpha_deg, 15, formats::kImagingGridStepDeg)) << p.alpha_deg;
+        EXPECT_TRUE(onGrid(p.beta_deg, 12, formats::kImagingGridStepDeg)) << p.beta_deg;
+        // Roll: −10° on the rows from β = −12° counted even, +10° on the odd ones; paper: level.
+        const int row = int(p.beta_deg + 12) / formats::kImagingGridStepDeg;
+        EXPECT_EQ(p.gamma_deg, name == "roll" ? (row % 2 == 0 ? -10.0 : 10.0) : 0.0) << name << " pose " << i;
+        // Serpentine: even rows run up in α, odd rows back down.
+        const int k = int(i - 1) % 16;
+        EXPECT_EQ(p.alpha_deg, row % 2 == 0 ? -15.0 + 2 * k : 15.0 - 2 * k) << name << " pose " << i;
+      } else {
+        ASSERT_EQ(p.step, formats::Step::kInclinometer) << name << " pose " << i;
+        EXPECT_EQ(p.alpha_deg, 0.0);
+        EXPECT_TRUE(inclinometer.insert(std::make_pair(p.beta_deg, p.gamma_deg)).second) << name << " pose " << i << " twice";
+        EXPECT_TRUE(onGrid(p.beta_deg, 10, formats::kInclinometerGridStepDeg)) << p.beta_deg;
+        EXPECT_TRUE(onGrid(p.gamma_deg, 10, formats::kInclinometerGridStepDeg)) << p.gamma_deg;
+      }
     }
+    EXPECT_EQ(imaging.size(), 16u * 13u) << name;
+    EXPECT_EQ(inclinometer.size(), 5u * 5u) << name;
   }
-  EXPECT_TRUE(calibrationPlan("zigzag").empty());
+  EXPECT_TRUE(formats::planGrid("zigzag").empty());
+  EXPECT_TRUE(formats::planGrid("").empty());
+  EXPECT_TRUE(calibrationPlan("zigzag").empty());  // both are the grid (no copies left to compare)
+  EXPECT_TRUE(sim::benchPlan("zigzag").empty());
 }
 
 TEST(CalibPlan, PaperPlanIsThePapersGridInAShortOrder) {

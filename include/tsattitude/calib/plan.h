@@ -13,17 +13,13 @@
 #include "tsattitude/calib/calibrate.h"
 #include "tsattitude/calib/sensor.h"
 #include "tsattitude/formats/observations.h"
+#include "tsattitude/formats/plan_grid.h"
 
 namespace tsattitude::calib {
 
-struct PlanPose {
-  formats::Step step = formats::Step::kImaging;
-  double alpha_deg = 0, beta_deg = 0, gamma_deg = 0;
-};
+using formats::PlanPose;
 
-// "paper": α −15..15 × β −12..12 in 2° steps (208 imaging poses), β × γ −10..10 in 5° steps (25 inclinometer
-// poses); "roll": the same with the roll axis at −10° and +10° on alternate imaging rows. Serpentine order,
-// reference first. Empty for an unknown name. (sim::benchPlan drives the same poses; a test keeps them equal.)
+// The named plan's poses: formats::planGrid (formats/plan_grid.h), the grid sim::benchPlan drives too.
 std::vector<PlanPose> calibrationPlan(const std::string& name);
 
 // Table travel of a pose sequence: the sum over moves of the largest axis change (the axes turn together).

@@ -13,6 +13,7 @@
 
 #include "tsattitude/base/result.h"
 #include "tsattitude/formats/observations.h"
+#include "tsattitude/formats/plan_grid.h"
 #include "tsattitude/model/camera.h"
 
 namespace tsattitude::sim {
@@ -43,15 +44,10 @@ struct BenchTruth {
   Eigen::Matrix3d cameraFromInclinometer() const { return camera_from_table * inclinometer_from_table.transpose(); }
 };
 
-struct BenchPose {
-  formats::Step step = formats::Step::kImaging;
-  double alpha_deg = 0, beta_deg = 0, gamma_deg = 0;
-};
+using BenchPose = formats::PlanPose;
 
-// The calibration poses of a named plan, in the order a bench drives them (serpentine, so that consecutive poses are
-// one step apart): reference first, then imaging, then inclinometer poses. "paper": α −15..15 × β −12..12 in 2°
-// steps (208), β × γ −10..10 in 5° steps (25). "roll": the paper's imaging grid with the roll axis at −10° and +10°
-// on alternate rows, same inclinometer grid. Empty for an unknown name.
+// The calibration poses of a named plan, in the order a bench drives them: formats::planGrid
+// (formats/plan_grid.h), the grid calib plans and the real bench drives. Empty for an unknown name.
 std::vector<BenchPose> benchPlan(const std::string& name);
 
 struct BenchConfig {

@@ -38,28 +38,7 @@ BenchTruth::BenchTruth() {
                                       -0.014130455162331478, 0.02095554632652466, 0.999680546632304});
 }
 
-std::vector<BenchPose> benchPlan(const std::string& name) {
-  if (name != "paper" && name != "roll") return {};
-  std::vector<BenchPose> poses;
-  poses.push_back({formats::Step::kReference, 0, 0, 0});
-  int row = 0;
-  for (int beta = -12; beta <= 12; beta += 2, ++row) {
-    for (int k = 0; k < 16; ++k) {
-      // Serpentine: every other row runs back, so the horizontal axis never slews across the grid.
-      const int alpha = row % 2 == 0 ? -15 + 2 * k : 15 - 2 * k;
-      const double gamma = name == "roll" ? (row % 2 == 0 ? -10.0 : 10.0) : 0.0;
-      poses.push_back({formats::Step::kImaging, double(alpha), double(beta), gamma});
-    }
-  }
-  row = 0;
-  for (int beta = -10; beta <= 10; beta += 5, ++row) {
-    for (int k = 0; k < 5; ++k) {
-      const int gamma = row % 2 == 0 ? -10 + 5 * k : 10 - 5 * k;
-      poses.push_back({formats::Step::kInclinometer, 0.0, double(beta), double(gamma)});
-    }
-  }
-  return poses;
-}
+std::vector<BenchPose> benchPlan(const std::string& name) { return formats::planGrid(name); }
 
 namespace {
 
