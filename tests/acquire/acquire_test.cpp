@@ -19,6 +19,8 @@
 #include "tsattitude/acquire/run.h"
 #include "tsattitude/acquire/statistics.h"
 #include "tsattitude/calib/journal.h"
+#include "tsattitude/serial/tcp_client.h"
+#include "tsattitude/sim/devices/table_sim.h"
 
 namespace tsattitude::acquire {
 namespace {
@@ -52,6 +54,12 @@ TEST(AcquireStatistics, ACentroidFarFromTheMedianIsRejected) {
   EXPECT_EQ(d.rejected, 0);
 }
 
+devices::StationSample stationSample(double hz_rad, bool distance = true) {
+  devices::StationSample s;
+  s.hz_rad = hz_rad, s.v_rad = 1.5, s.slope_distance_m = 8, s.distance_valid = distance, s.return_code = 1284;
+  return s;
+}
+
 class FakeStation final : public devices::TotalStation {
  public:
   FakeStation() : TotalStation("fake-station", MonotonicClock::instance(), 2'000'000'000) {}
@@ -61,21 +69,18 @@ class FakeStation final : public devices::TotalStation {
   Result<devices::StationSample> measureAngles() override { return measure(); }
   Result<devices::StationSample> measure() override {
     ++measures;
-    if (replies.empty()) return makeError("fake-station: nothing scripted");
+    if (replies.empty()) return stationSample(0.3);
     auto r = replies.front();
     replies.pop_front();
     return r;
   }
   Status startTracking() override { return {}; }
   Status stopTracking() override { return {}; }
-  Result<devices::LockStatus> lockStatus() override { return devices::LockStatus::kLockedIn; }
+  int unlocked = 0;  // lock checks to answer "locked out"
+  Result<devices::LockStatus> lockStatus() override {
+    return unlocked-- > 0 ? devices::LockStatus::kLockedOut : devices::LockStatus::kLockedIn;
+  }
 };
-
-devices::StationSample stationSample(double hz_rad, bool distance = true) {
-  devices::StationSample s;
-  s.hz_rad = hz_rad, s.v_rad = 1.5, s.slope_distance_m = 8, s.distance_valid = distance, s.return_code = 1284;
-  return s;
-}
 
 TEST(AcquireSteps, StationReadingsAreTakenAgainUntilSteady) {
   FakeStation ts;
@@ -174,7 +179,9 @@ class FakeCamera final : public camera::FrameSource {
     MonoNs t_ns;
     double u_px;
   };
-  explicit FakeCamera(std::vector<Shot> shots) : shots_(std::move(shots)), pixels_(shots_.size()) {
+  // endless: the last shot again and again, stamped when it is handed out, ids counting up.
+  explicit FakeCamera(std::vector<Shot> shots, bool endless = false)
+      : shots_(std::move(shots)), pixels_(shots_.size()), endless_(endless) {
     for (size_t i = 0; i < shots_.size(); ++i) {
       pixels_[i].resize(kSize * kSize);
       for (int v = 0; v < kSize; ++v) {
@@ -193,8 +200,9 @@ class FakeCamera final : public camera::FrameSource {
   Status start() override { return {}; }
   Status stop() override { return {}; }
   Result<camera::FrameLease> nextFrame(MonoNs) override {
-    if (next_ >= frames_.size()) return camera::FrameLease{};
-    const size_t i = next_++;
+    if (next_ >= frames_.size() && !endless_) return camera::FrameLease{};
+    const size_t i = std::min(next_++, frames_.size() - 1);
+    if (endless_) frames_[i].device_frame_id = next_, frames_[i].host_timestamp_ns = monotonicNowNs();
     return camera::FrameLease(this, int(i), &frames_[i]);
   }
   camera::SourceState state() const override { return camera::SourceState::kStreaming; }
@@ -208,6 +216,7 @@ class FakeCamera final : public camera::FrameSource {
   std::vector<Shot> shots_;
   std::vector<std::vector<std::uint8_t>> pixels_;
   std::vector<camera::Frame> frames_;
+  bool endless_ = false;
   size_t next_ = 0;
 };
 
@@ -231,6 +240,55 @@ TEST(AcquireSteps, FramesAreTheConsecutiveOnesAfterTheSettleFirstSkipped) {
   EXPECT_NEAR(f.u_px[0], 40.0, 0.2);
   EXPECT_NEAR(f.u_px[2], 42.0, 0.2);
   EXPECT_NEAR(f.v_px[1], 40.0, 0.2);
+}
+
+// A whole pose: the simulated table (its ACL controller on loopback TCP) moved and settled, the station
+// re-locked, the readings and the frames into one row; then a silent inclinometer's pose, and an inclinometer
+// pose.
+TEST(AcquireAcquisition, TakesAPoseIntoOneRowAndFailsOneWithItsReason) {
+  sim::TableMotion motion;
+  sim::AclTableSimulator table_sim(sim::AclTableSimConfig{}, motion);
+  ASSERT_TRUE(table_sim.start(sim::Endpoint{sim::Endpoint::kTcp, "", 0}).ok());
+  auto hp = serial::parseHostPort(table_sim.address());
+  ASSERT_TRUE(hp.ok()) << hp.message();
+  devices::AclTable table(std::make_unique<serial::TcpClient>(hp->host, hp->port),
+                          devices::makeAclFraming("line"));
+  ASSERT_TRUE(table.enable().ok());
+  FakeStation ts;
+  ts.unlocked = 1;
+  FakeInclinometer good(FakeInclinometer::Failure::kNone), silent(FakeInclinometer::Failure::kTimeout);
+  FakeCamera cam({{0, 0, 40.0}}, true);
+  AcquisitionSettings s;
+  s.frames = 3, s.settle_hold_s = 0.01, s.settle_timeout_s = 10;
+
+  Acquisition a(s, ts, good, table, cam);
+  auto row = a.take({17, {formats::Step::kImaging, 1.0, -2.0, 0.5}});
+  ASSERT_TRUE(row.ok()) << row.message();
+  EXPECT_FALSE(row->failed()) << row->reason;
+  EXPECT_EQ(row->pose, 17);
+  EXPECT_EQ(row->flags, "relocked");
+  EXPECT_EQ(row->frames, 3);
+  ASSERT_TRUE(row->observation.has_spot);
+  EXPECT_NEAR(row->observation.u_px, 40.0, 0.2);
+  EXPECT_NEAR(row->observation.v_px, 40.0, 0.2);
+  EXPECT_DOUBLE_EQ(row->observation.hz_rad, 0.3);
+  EXPECT_DOUBLE_EQ(row->observation.eta_rad, 0.01);
+  EXPECT_EQ(row->observation.beta_deg, -2.0);
+  EXPECT_NEAR(motion.angles(monotonicNowNs()).beta_deg, -2.0, 0.0003);
+  EXPECT_FALSE(a.inclinometerSilent());
+
+  Acquisition b(s, ts, silent, table, cam);
+  auto failed = b.take({18, {formats::Step::kImaging, 1.0, 0.0, 0.0}});
+  ASSERT_TRUE(failed.ok()) << failed.message();
+  EXPECT_TRUE(failed->failed());
+  EXPECT_EQ(failed->reason, "inclinometer: fake-incl: nothing within 1000 ms");
+  EXPECT_TRUE(b.inclinometerSilent());
+
+  auto incl = a.take({220, {formats::Step::kInclinometer, 0.0, 5.0, -5.0}});
+  ASSERT_TRUE(incl.ok()) << incl.message();
+  EXPECT_FALSE(incl->failed());
+  EXPECT_EQ(incl->flags, "");
+  EXPECT_FALSE(incl->observation.has_spot);
 }
 
 TEST(AcquireRun, PosesAreThePlanThenTheSeededVerificationPoses) {
