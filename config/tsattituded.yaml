@@ -19,12 +19,17 @@ devices:
   # timing (optional, docs/daemon.md "Timing"): when a reading was measured: at the request, the midpoint of
   # request and reply (the default) or the reply, plus a measured fixed latency_ms; sigma_ms its 1σ (default: at
   # the midpoint the round trip / √12, else 1 ms). Measure them on the real sensor as docs/daemon.md says.
+  # timeout_ms (optional, 1..600000 ms): how long a reply is waited for; retries (optional, 0..10): how often a
+  # request without a reply is sent again. Absent: the driver's defaults.
   total_station:
     port: /dev/ttyUSB0
     protocol: geocom
     baud: 19200
     timing: {at: midpoint, latency_ms: 0}
-  inclinometer: {port: /dev/ttyUSB1, protocol: jewell-ascii, baud: 9600}  # jewell-ascii | bcd68 | nivel
+    # timeout_ms: 2000
+    # retries: 1
+  # jewell-ascii | bcd68 | nivel; timeout_ms and retries (optional) as the total station's.
+  inclinometer: {port: /dev/ttyUSB1, protocol: jewell-ascii, baud: 9600}
   # aravis:NAME (device id, serial or IPv4 address) | v4l2:/dev/video0 | replay:DIR
   # timing (optional): clock: free (the camera's own oscillator, mapped onto the host's clock with a tracked offset
   # and drift; the default) | realtime (the camera is PTP-synchronised to the host's wall clock) | none (the host's
@@ -33,6 +38,26 @@ devices:
   camera:
     source: "aravis:TS-attitude-camera"
     timing: {clock: free, marks: exposure_end, link_mbps: 1000, latency_ms: 0, sigma_ms: 0.2}
+    # The camera's settings (optional; absent: left as the camera has them): exposure_us (µs, > 0 .. 1e7),
+    # gain_db (dB, 0..48), frame_rate_hz (Hz, > 0 .. 10000); timeout_ms (ms, 1..600000): how long a frame is
+    # waited for (absent: the driver's default).
+    # exposure_us: 500
+    # gain_db: 0
+    # frame_rate_hz: 100
+    # timeout_ms: 1000
+    # The spot finder (optional; every field has the default shown; include/tsattitude/spot/spot_finder.h):
+    spot_finder:
+      detect_sigma: 8        # detection threshold: background + this × noise (> 0) …
+      min_detect_dn: 4       # … and at least this many DN above the background (DN, ≥ 0)
+      centroid_sigma: 3      # centroid threshold: background + this × noise (> 0)
+      min_noise_dn: 0.5      # the noise's floor (DN, ≥ 0)
+      min_area_px: 3         # smaller blobs are hot pixels or noise (px, ≥ 1)
+      max_radius_px: 12      # half-size of the analysis window (px, 3..31): spots to σ ≈ 3.5 px
+      saturation_dn: 0       # pixels at or above are saturated (DN, 0..65535); 0: the format's full scale
+      gain_dn_per_e: 0       # the camera's gain K for the spot's shot noise (DN/e⁻, ≥ 0); 0: unknown
+      refine: true           # Gaussian refinement of the centre of gravity
+      track: true            # ROI tracking
+      roi_radius_px: 32      # half-size of the tracking window (px, 4..1024)
 
 # Only with source: synthetic.
 synthetic:

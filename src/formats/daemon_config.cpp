@@ -87,6 +87,27 @@ class Reader {
     *out = static_cast<int>(*v);
   }
 
+  // An optional value: stays none when the key is absent. above_min: the minimum itself is out of range.
+  void optionalNumber(const YAML::Node& map, const std::string& parent, const char* key, std::optional<double>* out,
+                      double min, double max, bool above_min = false) {
+    if (failed() || !map[key].IsDefined() || map[key].IsNull()) return;
+    double v = 0;
+    number(map, parent, key, &v, min, max);
+    if (!failed() && above_min && v <= min) {
+      return fail(map[key], join(parent, key),
+                  "must be within (" + formatDouble(min) + ", " + formatDouble(max) + "], got " + map[key].Scalar());
+    }
+    if (!failed()) *out = v;
+  }
+
+  void optionalInteger(const YAML::Node& map, const std::string& parent, const char* key, std::optional<int>* out,
+                       int min, int max) {
+    if (failed() || !map[key].IsDefined() || map[key].IsNull()) return;
+    int v = 0;
+    integer(map, parent, key, &v, min, max);
+    if (!failed()) *out = v;
+  }
+
   void text(const YAML::Node& map, const std::string& parent, const char* key, std::string* out) {
     if (failed()) return;
     YAML::Node n = map[key];
@@ -166,15 +187,42 @@ void cameraTiming(Reader& rd, const YAML::Node& n, const std::string& field, Cam
   rd.number(n, field, "sigma_ms", &t->sigma_ms, 0, 1000);
 }
 
+void spotFinder(Reader& rd, const YAML::Node& n, const std::string& field, spot::SpotFinderConfig* f) {
+  if (!rd.section(n, field,
+                  {"detect_sigma", "min_detect_dn", "centroid_sigma", "min_noise_dn", "min_area_px", "max_radius_px",
+                   "saturation_dn", "gain_dn_per_e", "refine", "track", "roi_radius_px"})) {
+    return;
+  }
+  std::optional<double> sigma;
+  rd.optionalNumber(n, field, "detect_sigma", &sigma, 0, 1000, true);
+  f->detect_sigma = sigma.value_or(f->detect_sigma);
+  sigma.reset();
+  rd.optionalNumber(n, field, "centroid_sigma", &sigma, 0, 1000, true);
+  f->centroid_sigma = sigma.value_or(f->centroid_sigma);
+  rd.number(n, field, "min_detect_dn", &f->min_detect_dn, 0, 65535);
+  rd.number(n, field, "min_noise_dn", &f->min_noise_dn, 0, 65535);
+  rd.integer(n, field, "min_area_px", &f->min_area_px, 1, 63 * 63);
+  rd.integer(n, field, "max_radius_px", &f->max_radius_px, 3, 31);
+  int saturation = static_cast<int>(f->saturation_dn);
+  rd.integer(n, field, "saturation_dn", &saturation, 0, 65535);
+  f->saturation_dn = static_cast<std::uint32_t>(saturation);
+  rd.number(n, field, "gain_dn_per_e", &f->gain_dn_per_e, 0, 1000);
+  rd.boolean(n, field, "refine", &f->refine);
+  rd.boolean(n, field, "track", &f->track);
+  rd.integer(n, field, "roi_radius_px", &f->roi_radius_px, 4, 1024);
+}
+
 void serialDevice(Reader& rd, const YAML::Node& n, const std::string& field, SerialDeviceConfig* d,
                   std::initializer_list<const char*> protocols) {
-  if (!rd.section(n, field, {"port", "protocol", "baud", "timing"})) {
+  if (!rd.section(n, field, {"port", "protocol", "baud", "timing", "timeout_ms", "retries"})) {
     if (!rd.failed()) rd.fail(n, field, "missing (source: devices needs port, protocol and baud)");
     return;
   }
   rd.text(n, field, "port", &d->port);
   rd.text(n, field, "protocol", &d->protocol);
   rd.integer(n, field, "baud", &d->baud, 300, 921600);
+  rd.optionalInteger(n, field, "timeout_ms", &d->timeout_ms, 1, 600000);
+  rd.optionalInteger(n, field, "retries", &d->retries, 0, 10);
   if (rd.failed()) return;
   if (d->port.empty()) return rd.fail(n, field + ".port", "missing");
   if (d->protocol.empty()) return rd.fail(n, field + ".protocol", "missing");
@@ -294,7 +342,8 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
     serialDevice(rd, devices["inclinometer"], "devices.inclinometer", &c.inclinometer,
                  {"jewell-ascii", "bcd68", "nivel"});
     const YAML::Node cam = devices["camera"];
-    if (!rd.section(cam, "devices.camera", {"source", "timing"})) {
+    if (!rd.section(cam, "devices.camera",
+                    {"source", "timing", "exposure_us", "gain_db", "frame_rate_hz", "timeout_ms", "spot_finder"})) {
       if (!rd.failed()) rd.fail(devices, "devices.camera", "missing");
     }
     rd.text(cam, "devices.camera", "source", &c.camera.source);
@@ -310,6 +359,11 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
       }
     }
     if (!rd.failed()) cameraTiming(rd, cam["timing"], "devices.camera.timing", &c.camera.timing);
+    rd.optionalNumber(cam, "devices.camera", "exposure_us", &c.camera.exposure_us, 0, 1e7, true);
+    rd.optionalNumber(cam, "devices.camera", "gain_db", &c.camera.gain_db, 0, 48);
+    rd.optionalNumber(cam, "devices.camera", "frame_rate_hz", &c.camera.frame_rate_hz, 0, 10000, true);
+    rd.optionalInteger(cam, "devices.camera", "timeout_ms", &c.camera.timeout_ms, 1, 600000);
+    if (!rd.failed()) spotFinder(rd, cam["spot_finder"], "devices.camera.spot_finder", &c.camera.spot_finder);
   }
 
   const YAML::Node syn = root["synthetic"];

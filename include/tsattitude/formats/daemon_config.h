@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "tsattitude/base/result.h"
+#include "tsattitude/spot/spot_finder.h"
 
 namespace tsattitude::formats {
 
@@ -30,6 +31,8 @@ struct SerialDeviceConfig {
   std::string protocol;  // total station: geocom; inclinometer: jewell-ascii | bcd68 | nivel
   int baud = 0;
   SampleTiming timing;
+  std::optional<int> timeout_ms;  // a reply's wait, 1..600000; none: the driver's default
+  std::optional<int> retries;     // resends of a request without a reply, 0..10; none: the driver's default
 };
 
 // How a frame's exposure midpoint is found (docs/daemon.md "Timing"). clock: the device's timestamp is on
@@ -45,9 +48,16 @@ struct CameraTiming {
   double sigma_ms = 0.2;
 };
 
+// The camera's settings (each none: left as the camera has it) and the spot finder's (docs/daemon.md "The
+// devices"; the defaults are spot::SpotFinderConfig's).
 struct CameraConfig {
   std::string source;  // "aravis:NAME" | "v4l2:/dev/video0" | "replay:DIR"
   CameraTiming timing;
+  std::optional<double> exposure_us;    // (0, 1e7]
+  std::optional<double> gain_db;        // [0, 48]
+  std::optional<double> frame_rate_hz;  // (0, 10000]
+  std::optional<int> timeout_ms;        // a frame's wait, 1..600000; none: the driver's default
+  spot::SpotFinderConfig spot_finder;   // spot_finder: (max_width, max_height are not read: set from the camera)
 };
 
 // The virtual sensor built into the daemon for self-tests and benchmarks: a known true pose moving slowly,
