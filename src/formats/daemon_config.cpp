@@ -11,164 +11,18 @@
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
 #include "tsattitude/formats/station.h"
-#include "yaml_load.h"
+#include "yaml_reader.h"
 
 namespace tsattitude::formats {
 
 namespace {
-
-// Reads fields of the YAML tree; remembers the first error with the file, line, column and field path.
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-  bool failed() const { return !error_.empty(); }
-  const std::string& error() const { return error_; }
-
-  void fail(const YAML::Node& node, const std::string& field, const std::string& what) {
-    if (failed()) return;
-    std::ostringstream s;
-    s << source_;
-    if (node.IsDefined() && node.Mark().line >= 0) s << ":" << node.Mark().line + 1 << ":" << node.Mark().column + 1;
-    s << ": " << field << ": " << what;
-    error_ = s.str();
-  }
-
-  // A section that must be a map when present; rejects keys it does not know (a typo is an error, not ignored).
-  bool section(const YAML::Node& n, const std::string& field, std::initializer_list<const char*> keys) {
-    if (failed() || !n.IsDefined() || n.IsNull()) return false;
-    if (!n.IsMap()) {
-      fail(n, field, "expected a map");
-      return false;
-    }
-    std::set<std::string> known;
-    for (const char* k : keys) known.insert(k);
-    for (const auto& kv : n) {
-      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "?";
-      if (!known.count(key)) {
-        std::string list;
-        for (const char* k : keys) list += (list.empty() ? "" : ", ") + std::string(k);
-        fail(kv.first, join(field, key), "unknown field (this section has: " + list + ")");
-        return false;
-      }
-    }
-    return true;
-  }
-
-  void failRaw(const std::string& message) {
-    if (!failed()) error_ = message;
-  }
-
-  void number(const YAML::Node& map, const std::string& parent, const char* key, double* out,
-              double min = -HUGE_VAL, double max = HUGE_VAL) {
-    if (failed()) return;
-    YAML::Node n = map[key];
-    if (!n.IsDefined() || n.IsNull()) return;
-    const std::string field = join(parent, key);
-    if (!n.IsScalar()) return fail(n, field, "expected a number");
-    auto v = parseDouble(trim(n.Scalar()));
-    if (!v || !std::isfinite(*v)) return fail(n, field, "expected a finite number, got '" + n.Scalar() + "'");
-    if (*v < min || *v > max) {
-      return fail(n, field, "must be within [" + formatDouble(min) + ", " + formatDouble(max) + "], got " + n.Scalar());
-    }
-    *out = *v;
-  }
-
-  void integer(const YAML::Node& map, const std::string& parent, const char* key, int* out, int min, int max) {
-    if (failed()) return;
-    YAML::Node n = map[key];
-    if (!n.IsDefined() || n.IsNull()) return;
-    const std::string field = join(parent, key);
-    auto v = n.IsScalar() ? parseInt(trim(n.Scalar())) : std::nullopt;
-    if (!v) return fail(n, field, "expected an integer, got '" + (n.IsScalar() ? n.Scalar() : std::string("?")) + "'");
-    if (*v < min || *v > max) {
-      return fail(n, field,
-                  "must be within [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + n.Scalar());
-    }
-    *out = static_cast<int>(*v);
-  }
-
-  // An optional value: stays none when the key is absent. above_min: the minimum itself is out of range.
-  void optionalNumber(const YAML::Node& map, const std::string& parent, const char* key, std::optional<double>* out,
-                      double min, double max, bool above_min = false) {
-    if (failed() || !map[key].IsDefined() || map[key].IsNull()) return;
-    double v = 0;
-    number(map, parent, key, &v, min, max);
-    if (!failed() && above_min && v <= min) {
-      return fail(map[key], join(parent, key),
-                  "must be within (" + formatDouble(min) + ", " + formatDouble(max) + "], got " + map[key].Scalar());
-    }
-    if (!failed()) *out = v;
-  }
-
-  void optionalInteger(const YAML::Node& map, const std::string& parent, const char* key, std::optional<int>* out,
-                       int min, int max) {
-    if (failed() || !map[key].IsDefined() || map[key].IsNull()) return;
-    int v = 0;
-    integer(map, parent, key, &v, min, max);
-    if (!failed()) *out = v;
-  }
-
-  void text(const YAML::Node& map, const std::string& parent, const char* key, std::string* out) {
-    if (failed()) return;
-    YAML::Node n = map[key];
-    if (!n.IsDefined() || n.IsNull()) return;
-    if (!n.IsScalar() || n.Scalar().empty()) return fail(n, join(parent, key), "expected non-empty text");
-    *out = n.Scalar();
-  }
-
-  void boolean(const YAML::Node& map, const std::string& parent, const char* key, bool* out) {
-    if (failed()) return;
-    YAML::Node n = map[key];
-    if (!n.IsDefined() || n.IsNull()) return;
-    const std::string s = n.IsScalar() ? n.Scalar() : "";
-    if (s == "true" || s == "yes" || s == "on") {
-      *out = true;
-    } else if (s == "false" || s == "no" || s == "off") {
-      *out = false;
-    } else {
-      fail(n, join(parent, key), "expected true or false, got '" + s + "'");
-    }
-  }
-
-  void vector3(const YAML::Node& map, const std::string& parent, const char* key, Eigen::Vector3d* out) {
-    if (failed()) return;
-    YAML::Node n = map[key];
-    if (!n.IsDefined() || n.IsNull()) return;
-    const std::string field = join(parent, key);
-    if (!n.IsSequence() || n.size() != 3) return fail(n, field, "expected a list of 3 numbers");
-    for (int i = 0; i < 3; ++i) {
-      auto v = n[i].IsScalar() ? parseDouble(trim(n[i].Scalar())) : std::nullopt;
-      if (!v || !std::isfinite(*v)) return fail(n[i], field + "[" + std::to_string(i) + "]", "expected a number");
-      (*out)[i] = *v;
-    }
-  }
-
-  void oneOf(const YAML::Node& map, const std::string& parent, const char* key, const std::string& value,
-             std::initializer_list<const char*> allowed) {
-    if (failed()) return;
-    for (const char* a : allowed) {
-      if (value == a) return;
-    }
-    std::string list;
-    for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-    fail(map[key], join(parent, key), "'" + value + "' is not one of: " + list);
-  }
-
-  static std::string join(const std::string& parent, const std::string& key) {
-    return parent.empty() ? key : parent + "." + key;
-  }
-
- private:
-  std::string source_;
-  std::string error_;
-};
 
 std::string resolve(const std::string& base_dir, const std::string& path) {
   if (path.empty() || path[0] == '/') return path;
   return base_dir + "/" + path;
 }
 
-void sampleTiming(Reader& rd, const YAML::Node& n, const std::string& field, SampleTiming* t) {
+void sampleTiming(YamlReader& rd, const YAML::Node& n, const std::string& field, SampleTiming* t) {
   if (!rd.section(n, field, {"at", "latency_ms", "sigma_ms"})) return;
   rd.text(n, field, "at", &t->at);
   rd.oneOf(n, field, "at", t->at, {"request", "midpoint", "reply"});
@@ -176,7 +30,7 @@ void sampleTiming(Reader& rd, const YAML::Node& n, const std::string& field, Sam
   rd.number(n, field, "sigma_ms", &t->sigma_ms, 0, 1000);
 }
 
-void cameraTiming(Reader& rd, const YAML::Node& n, const std::string& field, CameraTiming* t) {
+void cameraTiming(YamlReader& rd, const YAML::Node& n, const std::string& field, CameraTiming* t) {
   if (!rd.section(n, field, {"clock", "marks", "link_mbps", "latency_ms", "sigma_ms"})) return;
   rd.text(n, field, "clock", &t->clock);
   rd.oneOf(n, field, "clock", t->clock, {"free", "realtime", "none"});
@@ -187,17 +41,17 @@ void cameraTiming(Reader& rd, const YAML::Node& n, const std::string& field, Cam
   rd.number(n, field, "sigma_ms", &t->sigma_ms, 0, 1000);
 }
 
-void spotFinder(Reader& rd, const YAML::Node& n, const std::string& field, spot::SpotFinderConfig* f) {
+void spotFinder(YamlReader& rd, const YAML::Node& n, const std::string& field, spot::SpotFinderConfig* f) {
   if (!rd.section(n, field,
                   {"detect_sigma", "min_detect_dn", "centroid_sigma", "min_noise_dn", "min_area_px", "max_radius_px",
                    "saturation_dn", "gain_dn_per_e", "refine", "track", "roi_radius_px"})) {
     return;
   }
   std::optional<double> sigma;
-  rd.optionalNumber(n, field, "detect_sigma", &sigma, 0, 1000, true);
+  rd.number(n, field, "detect_sigma", &sigma, 0, 1000, true);
   f->detect_sigma = sigma.value_or(f->detect_sigma);
   sigma.reset();
-  rd.optionalNumber(n, field, "centroid_sigma", &sigma, 0, 1000, true);
+  rd.number(n, field, "centroid_sigma", &sigma, 0, 1000, true);
   f->centroid_sigma = sigma.value_or(f->centroid_sigma);
   rd.number(n, field, "min_detect_dn", &f->min_detect_dn, 0, 65535);
   rd.number(n, field, "min_noise_dn", &f->min_noise_dn, 0, 65535);
@@ -212,7 +66,7 @@ void spotFinder(Reader& rd, const YAML::Node& n, const std::string& field, spot:
   rd.integer(n, field, "roi_radius_px", &f->roi_radius_px, 4, 1024);
 }
 
-void serialDevice(Reader& rd, const YAML::Node& n, const std::string& field, SerialDeviceConfig* d,
+void serialDevice(YamlReader& rd, const YAML::Node& n, const std::string& field, SerialDeviceConfig* d,
                   std::initializer_list<const char*> protocols) {
   if (!rd.section(n, field, {"port", "protocol", "baud", "timing", "timeout_ms", "retries"})) {
     if (!rd.failed()) rd.fail(n, field, "missing (source: devices needs port, protocol and baud)");
@@ -221,8 +75,8 @@ void serialDevice(Reader& rd, const YAML::Node& n, const std::string& field, Ser
   rd.text(n, field, "port", &d->port);
   rd.text(n, field, "protocol", &d->protocol);
   rd.integer(n, field, "baud", &d->baud, 300, 921600);
-  rd.optionalInteger(n, field, "timeout_ms", &d->timeout_ms, 1, 600000);
-  rd.optionalInteger(n, field, "retries", &d->retries, 0, 10);
+  rd.integer(n, field, "timeout_ms", &d->timeout_ms, 1, 600000);
+  rd.integer(n, field, "retries", &d->retries, 0, 10);
   if (rd.failed()) return;
   if (d->port.empty()) return rd.fail(n, field + ".port", "missing");
   if (d->protocol.empty()) return rd.fail(n, field + ".protocol", "missing");
@@ -231,7 +85,7 @@ void serialDevice(Reader& rd, const YAML::Node& n, const std::string& field, Ser
   if (!rd.failed()) sampleTiming(rd, n["timing"], field + ".timing", &d->timing);
 }
 
-void stationMap(Reader& rd, const YAML::Node& st, StationConfig* out) {
+void stationMap(YamlReader& rd, const YAML::Node& st, StationConfig* out) {
   if (!rd.section(st, "station",
                   {"north_m", "east_m", "height_m", "instrument_height_m", "hz_zero_azimuth_deg", "sigma", "sigma0",
                    "control_points", "rejected", "created"})) {
@@ -317,12 +171,225 @@ std::string quoted(const std::string& s) {
 
 namespace {
 
+void cameraSource(YamlReader& rd, const YAML::Node& cam, CameraConfig* c) {
+  rd.text(cam, "devices.camera", "source", &c->source);
+  if (rd.failed()) return;
+  const std::string& s = c->source;
+  const auto colon = s.find(':');
+  const std::string kind = colon == std::string::npos ? s : s.substr(0, colon);
+  if (colon == std::string::npos || colon + 1 == s.size()) {
+    rd.fail(cam["source"], "devices.camera.source", "'" + s + "': expected aravis:NAME, v4l2:/dev/videoN or replay:DIR");
+  } else {
+    rd.oneOf(cam, "devices.camera", "source", kind, {"aravis", "v4l2", "replay"});
+  }
+}
+
+void camera(YamlReader& rd, const YAML::Node& devices, CameraConfig* c) {
+  const YAML::Node cam = devices["camera"];
+  if (!rd.section(cam, "devices.camera",
+                  {"source", "timing", "exposure_us", "gain_db", "frame_rate_hz", "timeout_ms", "spot_finder"})) {
+    if (!rd.failed()) rd.fail(devices, "devices.camera", "missing");
+  }
+  cameraSource(rd, cam, c);
+  if (!rd.failed()) cameraTiming(rd, cam["timing"], "devices.camera.timing", &c->timing);
+  rd.number(cam, "devices.camera", "exposure_us", &c->exposure_us, 0, 1e7, true);
+  rd.number(cam, "devices.camera", "gain_db", &c->gain_db, 0, 48);
+  rd.number(cam, "devices.camera", "frame_rate_hz", &c->frame_rate_hz, 0, 10000, true);
+  rd.integer(cam, "devices.camera", "timeout_ms", &c->timeout_ms, 1, 600000);
+  if (!rd.failed()) spotFinder(rd, cam["spot_finder"], "devices.camera.spot_finder", &c->spot_finder);
+}
+
+void devicesSection(YamlReader& rd, const YAML::Node& root, DaemonConfig* c) {
+  const YAML::Node devices = root["devices"];
+  if (c->source == "devices" && !rd.failed() && !YamlReader::present(devices)) {
+    rd.fail(root, "devices", "missing (source: devices needs total_station, inclinometer and camera)");
+  }
+  if (!rd.section(devices, "devices", {"total_station", "inclinometer", "camera"}) || c->source != "devices") return;
+  serialDevice(rd, devices["total_station"], "devices.total_station", &c->total_station, {"geocom"});
+  serialDevice(rd, devices["inclinometer"], "devices.inclinometer", &c->inclinometer,
+               {"jewell-ascii", "bcd68", "nivel"});
+  camera(rd, devices, &c->camera);
+}
+
+void syntheticSection(YamlReader& rd, const YAML::Node& root, SyntheticConfig* s) {
+  const YAML::Node syn = root["synthetic"];
+  if (!rd.section(syn, "synthetic",
+                  {"frame_rate_hz", "inclinometer_rate_hz", "total_station_rate_hz", "frame_latency_ms", "seed",
+                   "prism_nenh_m", "attitude_offset_deg", "motion_amplitude_deg", "motion_amplitude_m",
+                   "motion_period_s"})) {
+    return;
+  }
+  rd.number(syn, "synthetic", "frame_rate_hz", &s->frame_rate_hz, 0.1, 1000);
+  rd.number(syn, "synthetic", "inclinometer_rate_hz", &s->inclinometer_rate_hz, 0.1, 1000);
+  rd.number(syn, "synthetic", "total_station_rate_hz", &s->total_station_rate_hz, 0.1, 1000);
+  rd.number(syn, "synthetic", "frame_latency_ms", &s->frame_latency_ms, 0, 1000);
+  rd.integer(syn, "synthetic", "seed", &s->seed, 2147483647);
+  rd.vector3(syn, "synthetic", "prism_nenh_m", &s->prism_nenh_m);
+  rd.vector3(syn, "synthetic", "attitude_offset_deg", &s->attitude_offset_deg);
+  rd.number(syn, "synthetic", "motion_amplitude_deg", &s->motion_amplitude_deg, 0, 10);
+  rd.number(syn, "synthetic", "motion_amplitude_m", &s->motion_amplitude_m, 0, 10);
+  rd.number(syn, "synthetic", "motion_period_s", &s->motion_period_s, 0.1, 1e6);
+}
+
+void noiseSection(YamlReader& rd, const YAML::Node& root, NoiseConfig* n) {
+  const YAML::Node noise = root["noise"];
+  if (!rd.section(noise, "noise",
+                  {"spot_sigma_px", "inclinometer_sigma_deg", "inclinometer_range_deg", "station_angle_sigma_arcsec",
+                   "distance_sigma_mm", "distance_sigma_ppm"})) {
+    return;
+  }
+  rd.number(noise, "noise", "spot_sigma_px", &n->spot_sigma_px, 1e-6, 100);
+  rd.number(noise, "noise", "inclinometer_sigma_deg", &n->inclinometer_sigma_deg, 1e-9, 10);
+  rd.number(noise, "noise", "inclinometer_range_deg", &n->inclinometer_range_deg, 0.01, 60);
+  rd.number(noise, "noise", "station_angle_sigma_arcsec", &n->station_angle_sigma_arcsec, 1e-6, 3600);
+  rd.number(noise, "noise", "distance_sigma_mm", &n->distance_sigma_mm, 1e-6, 1000);
+  rd.number(noise, "noise", "distance_sigma_ppm", &n->distance_sigma_ppm, 0, 1000);
+}
+
+void alignmentSection(YamlReader& rd, const YAML::Node& root, DaemonConfig* c) {
+  const YAML::Node al = root["alignment"];
+  if (!rd.section(al, "alignment", {"max_sample_age_ms", "frame_queue"})) return;
+  rd.number(al, "alignment", "max_sample_age_ms", &c->max_sample_age_ms, 0.1, 60000);
+  rd.integer(al, "alignment", "frame_queue", &c->frame_queue, 1, 1024);
+}
+
+// station: a map, or FILE — the block `tsattitude station solve --output` wrote.
+void stationSection(YamlReader& rd, const YAML::Node& root, const std::string& base_dir, StationConfig* out) {
+  const YAML::Node st = root["station"];
+  if (rd.failed() || !st.IsDefined() || !st.IsScalar() || st.Scalar().empty()) return stationMap(rd, st, out);
+  const std::string file = resolve(base_dir, st.Scalar());
+  if (auto text = readFile(file); !text) {
+    rd.fail(st, "station", "cannot read the station file: " + text.message());
+  } else if (auto loaded = readStationFile(file); !loaded) {
+    rd.failRaw(loaded.message());
+  } else {
+    *out = *loaded;
+  }
+}
+
+void referencePoints(YamlReader& rd, const YAML::Node& rc, ReferenceCheckConfig* r) {
+  const YAML::Node pts = rc["points"];
+  if (rd.failed()) return;
+  if (!pts.IsDefined() || !pts.IsSequence() || pts.size() == 0) {
+    return rd.fail(pts.IsDefined() ? pts : rc, "reference_check.points", "expected a list of at least one point name");
+  }
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (!pts[i].IsScalar() || pts[i].Scalar().empty()) {
+      return rd.fail(pts[i], YamlReader::index("reference_check.points", i), "expected a point name");
+    }
+    r->points.push_back(pts[i].Scalar());
+  }
+}
+
+// The named points' coordinates, from the control CSV.
+void referenceControl(YamlReader& rd, const YAML::Node& rc, const std::string& base_dir, ReferenceCheckConfig* r) {
+  if (!rd.failed() && r->control.empty()) rd.fail(rc, "reference_check.control", "missing (the control points' CSV)");
+  if (rd.failed()) return;
+  r->control = resolve(base_dir, r->control);
+  auto control = readControlPoints(r->control);
+  if (!control) return rd.fail(rc["control"], "reference_check.control", control.message());
+  for (std::size_t i = 0; i < r->points.size() && !rd.failed(); ++i) {
+    const ControlPointRow* row = control->find(r->points[i]);
+    if (!row) {
+      rd.fail(rc["points"][i], YamlReader::index("reference_check.points", i),
+              "'" + r->points[i] + "' is not in " + r->control);
+    } else {
+      r->control_points.push_back({row->point, row->coordinates.north_m, row->coordinates.east_m,
+                                   row->coordinates.height_m, row->coordinates.target_height_m});
+    }
+  }
+}
+
+void referenceCheckSection(YamlReader& rd, const YAML::Node& root, const std::string& base_dir,
+                           std::optional<ReferenceCheckConfig>* out) {
+  const YAML::Node rc = root["reference_check"];
+  if (!rd.section(rc, "reference_check",
+                  {"every_s", "points", "control", "faces", "search_rad", "tolerance", "on_fail"})) {
+    return;
+  }
+  ReferenceCheckConfig r;
+  rd.number(rc, "reference_check", "every_s", &r.every_s, 10, 86400 * 7);
+  rd.integer(rc, "reference_check", "faces", &r.faces, 1, 2);
+  rd.number(rc, "reference_check", "search_rad", &r.search_rad, 0.001, 0.5);
+  rd.text(rc, "reference_check", "control", &r.control);
+  std::string on_fail = "invalidate";
+  rd.text(rc, "reference_check", "on_fail", &on_fail);
+  rd.oneOf(rc, "reference_check", "on_fail", on_fail, {"invalidate", "flag"});
+  r.invalidate = on_fail == "invalidate";
+  const YAML::Node tol = rc["tolerance"];
+  if (rd.section(tol, "reference_check.tolerance", {"hz_arcsec", "v_arcsec", "distance_mm", "k_sigma"})) {
+    rd.number(tol, "reference_check.tolerance", "hz_arcsec", &r.hz_arcsec, 0, 3600);
+    rd.number(tol, "reference_check.tolerance", "v_arcsec", &r.v_arcsec, 0, 3600);
+    rd.number(tol, "reference_check.tolerance", "distance_mm", &r.distance_mm, 0, 10000);
+    rd.number(tol, "reference_check.tolerance", "k_sigma", &r.k_sigma, 0, 100);
+  }
+  referencePoints(rd, rc, &r);
+  referenceControl(rd, rc, base_dir, &r);
+  *out = r;
+}
+
+void machineSection(YamlReader& rd, const YAML::Node& root, std::optional<MachineConfig>* out) {
+  const YAML::Node ma = root["machine"];
+  if (!rd.section(ma, "machine", {"mounting_ypr_deg", "lever_arm_in_body_m"})) return;
+  MachineConfig m;
+  rd.vector3(ma, "machine", "mounting_ypr_deg", &m.mounting_ypr_deg);
+  rd.vector3(ma, "machine", "lever_arm_in_body_m", &m.lever_arm_in_body_m);
+  if (!rd.failed() && std::abs(m.mounting_ypr_deg[1]) >= 90) {
+    rd.fail(ma["mounting_ypr_deg"], "machine.mounting_ypr_deg[1]", "pitch must be within (-90, 90)");
+  }
+  *out = m;
+}
+
+void httpSection(YamlReader& rd, const YAML::Node& root, DaemonConfig* c) {
+  const YAML::Node ht = root["http"];
+  if (rd.section(ht, "http", {"enabled", "bind", "port"})) {
+    rd.boolean(ht, "http", "enabled", &c->http.enabled);
+    rd.text(ht, "http", "bind", &c->http.bind);
+    rd.integer(ht, "http", "port", &c->http.port, 0, 65535);
+    in_addr a{};
+    if (!rd.failed() && ::inet_pton(AF_INET, c->http.bind.c_str(), &a) != 1) {
+      rd.fail(ht["bind"], "http.bind", "'" + c->http.bind + "' is not an IPv4 address (e.g. 127.0.0.1)");
+    }
+  }
+  if (rd.failed() || !c->http.enabled || c->http.port == 0) return;
+  if (c->http.port == c->server.port && c->http.bind == c->server.bind) {
+    rd.fail(ht["port"], "http.port", "the same as server.port (" + std::to_string(c->server.port) + ")");
+  } else if (c->gpsd.enabled && c->http.port == c->gpsd.port && c->http.bind == c->gpsd.bind) {
+    rd.fail(ht["port"], "http.port", "the same as gpsd.port (" + std::to_string(c->gpsd.port) + ")");
+  }
+}
+
+// server:, gpsd: and http:, and their ports apart.
+void portsSections(YamlReader& rd, const YAML::Node& root, DaemonConfig* c) {
+  const YAML::Node sv = root["server"];
+  if (rd.section(sv, "server", {"bind", "port", "max_clients", "history", "client_buffer_kib"})) {
+    rd.text(sv, "server", "bind", &c->server.bind);
+    rd.integer(sv, "server", "port", &c->server.port, 0, 65535);
+    rd.integer(sv, "server", "max_clients", &c->server.max_clients, 1, 4096);
+    rd.integer(sv, "server", "history", &c->server.history, 1, 100000);
+    rd.integer(sv, "server", "client_buffer_kib", &c->server.client_buffer_kib, 16, 1 << 20);
+  }
+  const YAML::Node gp = root["gpsd"];
+  if (rd.section(gp, "gpsd", {"enabled", "bind", "port", "max_clients", "rate_hz"})) {
+    rd.boolean(gp, "gpsd", "enabled", &c->gpsd.enabled);
+    rd.text(gp, "gpsd", "bind", &c->gpsd.bind);
+    rd.integer(gp, "gpsd", "port", &c->gpsd.port, 0, 65535);
+    rd.integer(gp, "gpsd", "max_clients", &c->gpsd.max_clients, 1, 4096);
+    rd.number(gp, "gpsd", "rate_hz", &c->gpsd.rate_hz, 0.01, 1000);
+  }
+  if (!rd.failed() && c->gpsd.enabled && c->gpsd.port != 0 && c->gpsd.port == c->server.port &&
+      c->gpsd.bind == c->server.bind) {
+    rd.fail(gp["port"], "gpsd.port", "the same as server.port (" + std::to_string(c->server.port) + ")");
+  }
+  httpSection(rd, root, c);
+}
+
 Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::string& source,
                                           const std::string& base_dir) {
-  Reader rd(source);
+  if (!root.IsMap()) return makeError(source + ": expected a YAML map (a tsattituded configuration)");
+  YamlReader rd(source);
   DaemonConfig c;
   c.path = source;
-  if (!root.IsMap()) return makeError(source + ": expected a YAML map (a tsattituded configuration)");
   rd.section(root, "", {"calibration", "source", "devices", "synthetic", "noise", "alignment", "station",
                         "reference_check", "machine", "server", "gpsd", "http"});
   rd.text(root, "", "calibration", &c.calibration);
@@ -330,214 +397,23 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
   c.calibration = resolve(base_dir, c.calibration);
   rd.text(root, "", "source", &c.source);
   rd.oneOf(root, "", "source", c.source, {"devices", "synthetic"});
-
-  const YAML::Node devices = root["devices"];
-  if (c.source == "devices") {
-    if (!rd.failed() && (!devices.IsDefined() || devices.IsNull())) {
-      rd.fail(root, "devices", "missing (source: devices needs total_station, inclinometer and camera)");
-    }
-  }
-  if (rd.section(devices, "devices", {"total_station", "inclinometer", "camera"}) && c.source == "devices") {
-    serialDevice(rd, devices["total_station"], "devices.total_station", &c.total_station, {"geocom"});
-    serialDevice(rd, devices["inclinometer"], "devices.inclinometer", &c.inclinometer,
-                 {"jewell-ascii", "bcd68", "nivel"});
-    const YAML::Node cam = devices["camera"];
-    if (!rd.section(cam, "devices.camera",
-                    {"source", "timing", "exposure_us", "gain_db", "frame_rate_hz", "timeout_ms", "spot_finder"})) {
-      if (!rd.failed()) rd.fail(devices, "devices.camera", "missing");
-    }
-    rd.text(cam, "devices.camera", "source", &c.camera.source);
-    if (!rd.failed()) {
-      const std::string& s = c.camera.source;
-      const auto colon = s.find(':');
-      const std::string kind = colon == std::string::npos ? s : s.substr(0, colon);
-      if (colon == std::string::npos || colon + 1 == s.size()) {
-        rd.fail(cam["source"], "devices.camera.source",
-                "'" + s + "': expected aravis:NAME, v4l2:/dev/videoN or replay:DIR");
-      } else {
-        rd.oneOf(cam, "devices.camera", "source", kind, {"aravis", "v4l2", "replay"});
-      }
-    }
-    if (!rd.failed()) cameraTiming(rd, cam["timing"], "devices.camera.timing", &c.camera.timing);
-    rd.optionalNumber(cam, "devices.camera", "exposure_us", &c.camera.exposure_us, 0, 1e7, true);
-    rd.optionalNumber(cam, "devices.camera", "gain_db", &c.camera.gain_db, 0, 48);
-    rd.optionalNumber(cam, "devices.camera", "frame_rate_hz", &c.camera.frame_rate_hz, 0, 10000, true);
-    rd.optionalInteger(cam, "devices.camera", "timeout_ms", &c.camera.timeout_ms, 1, 600000);
-    if (!rd.failed()) spotFinder(rd, cam["spot_finder"], "devices.camera.spot_finder", &c.camera.spot_finder);
-  }
-
-  const YAML::Node syn = root["synthetic"];
-  if (rd.section(syn, "synthetic",
-                 {"frame_rate_hz", "inclinometer_rate_hz", "total_station_rate_hz", "frame_latency_ms", "seed",
-                  "prism_nenh_m", "attitude_offset_deg", "motion_amplitude_deg", "motion_amplitude_m",
-                  "motion_period_s"})) {
-    SyntheticConfig& s = c.synthetic;
-    rd.number(syn, "synthetic", "frame_rate_hz", &s.frame_rate_hz, 0.1, 1000);
-    rd.number(syn, "synthetic", "inclinometer_rate_hz", &s.inclinometer_rate_hz, 0.1, 1000);
-    rd.number(syn, "synthetic", "total_station_rate_hz", &s.total_station_rate_hz, 0.1, 1000);
-    rd.number(syn, "synthetic", "frame_latency_ms", &s.frame_latency_ms, 0, 1000);
-    int seed = static_cast<int>(s.seed);
-    rd.integer(syn, "synthetic", "seed", &seed, 0, 2147483647);
-    s.seed = static_cast<std::uint64_t>(seed);
-    rd.vector3(syn, "synthetic", "prism_nenh_m", &s.prism_nenh_m);
-    rd.vector3(syn, "synthetic", "attitude_offset_deg", &s.attitude_offset_deg);
-    rd.number(syn, "synthetic", "motion_amplitude_deg", &s.motion_amplitude_deg, 0, 10);
-    rd.number(syn, "synthetic", "motion_amplitude_m", &s.motion_amplitude_m, 0, 10);
-    rd.number(syn, "synthetic", "motion_period_s", &s.motion_period_s, 0.1, 1e6);
-  }
-
-  const YAML::Node noise = root["noise"];
-  if (rd.section(noise, "noise",
-                 {"spot_sigma_px", "inclinometer_sigma_deg", "inclinometer_range_deg", "station_angle_sigma_arcsec",
-                  "distance_sigma_mm", "distance_sigma_ppm"})) {
-    NoiseConfig& n = c.noise;
-    rd.number(noise, "noise", "spot_sigma_px", &n.spot_sigma_px, 1e-6, 100);
-    rd.number(noise, "noise", "inclinometer_sigma_deg", &n.inclinometer_sigma_deg, 1e-9, 10);
-    rd.number(noise, "noise", "inclinometer_range_deg", &n.inclinometer_range_deg, 0.01, 60);
-    rd.number(noise, "noise", "station_angle_sigma_arcsec", &n.station_angle_sigma_arcsec, 1e-6, 3600);
-    rd.number(noise, "noise", "distance_sigma_mm", &n.distance_sigma_mm, 1e-6, 1000);
-    rd.number(noise, "noise", "distance_sigma_ppm", &n.distance_sigma_ppm, 0, 1000);
-  }
-
-  const YAML::Node al = root["alignment"];
-  if (rd.section(al, "alignment", {"max_sample_age_ms", "frame_queue"})) {
-    rd.number(al, "alignment", "max_sample_age_ms", &c.max_sample_age_ms, 0.1, 60000);
-    rd.integer(al, "alignment", "frame_queue", &c.frame_queue, 1, 1024);
-  }
-
-  const YAML::Node st = root["station"];
-  if (!rd.failed() && st.IsDefined() && st.IsScalar() && !st.Scalar().empty()) {
-    // station: FILE — the block `tsattitude station solve --output` wrote.
-    const std::string file = resolve(base_dir, st.Scalar());
-    if (!readFile(file).ok()) {
-      rd.fail(st, "station", "cannot read the station file: " + readFile(file).message());
-    } else if (auto loaded = readStationFile(file); !loaded) {
-      rd.failRaw(loaded.message());
-    } else {
-      c.station = *loaded;
-    }
-  } else {
-    stationMap(rd, st, &c.station);
-  }
-
-  const YAML::Node rc = root["reference_check"];
-  if (rd.section(rc, "reference_check", {"every_s", "points", "control", "faces", "search_rad", "tolerance", "on_fail"})) {
-    ReferenceCheckConfig r;
-    rd.number(rc, "reference_check", "every_s", &r.every_s, 10, 86400 * 7);
-    rd.integer(rc, "reference_check", "faces", &r.faces, 1, 2);
-    rd.number(rc, "reference_check", "search_rad", &r.search_rad, 0.001, 0.5);
-    rd.text(rc, "reference_check", "control", &r.control);
-    std::string on_fail = "invalidate";
-    rd.text(rc, "reference_check", "on_fail", &on_fail);
-    rd.oneOf(rc, "reference_check", "on_fail", on_fail, {"invalidate", "flag"});
-    r.invalidate = on_fail == "invalidate";
-    const YAML::Node tol = rc["tolerance"];
-    if (rd.section(tol, "reference_check.tolerance", {"hz_arcsec", "v_arcsec", "distance_mm", "k_sigma"})) {
-      rd.number(tol, "reference_check.tolerance", "hz_arcsec", &r.hz_arcsec, 0, 3600);
-      rd.number(tol, "reference_check.tolerance", "v_arcsec", &r.v_arcsec, 0, 3600);
-      rd.number(tol, "reference_check.tolerance", "distance_mm", &r.distance_mm, 0, 10000);
-      rd.number(tol, "reference_check.tolerance", "k_sigma", &r.k_sigma, 0, 100);
-    }
-    const YAML::Node pts = rc["points"];
-    if (!rd.failed()) {
-      if (!pts.IsDefined() || !pts.IsSequence() || pts.size() == 0) {
-        rd.fail(pts.IsDefined() ? pts : rc, "reference_check.points", "expected a list of at least one point name");
-      } else {
-        for (std::size_t i = 0; i < pts.size(); ++i) {
-          if (!pts[i].IsScalar() || pts[i].Scalar().empty()) {
-            rd.fail(pts[i], "reference_check.points[" + std::to_string(i) + "]", "expected a point name");
-            break;
-          }
-          r.points.push_back(pts[i].Scalar());
-        }
-      }
-    }
-    if (!rd.failed() && r.control.empty()) rd.fail(rc, "reference_check.control", "missing (the control points' CSV)");
-    if (!rd.failed()) {
-      r.control = resolve(base_dir, r.control);
-      auto control = readControlPoints(r.control);
-      if (!control) {
-        rd.fail(rc["control"], "reference_check.control", control.message());
-      } else {
-        for (std::size_t i = 0; i < r.points.size() && !rd.failed(); ++i) {
-          const ControlPointRow* row = control->find(r.points[i]);
-          if (!row) {
-            rd.fail(pts[i], "reference_check.points[" + std::to_string(i) + "]",
-                    "'" + r.points[i] + "' is not in " + r.control);
-          } else {
-            r.control_points.push_back({row->point, row->coordinates.north_m, row->coordinates.east_m,
-                                        row->coordinates.height_m, row->coordinates.target_height_m});
-          }
-        }
-      }
-    }
-    c.reference_check = r;
-  }
-
-  const YAML::Node ma = root["machine"];
-  if (rd.section(ma, "machine", {"mounting_ypr_deg", "lever_arm_in_body_m"})) {
-    MachineConfig m;
-    rd.vector3(ma, "machine", "mounting_ypr_deg", &m.mounting_ypr_deg);
-    rd.vector3(ma, "machine", "lever_arm_in_body_m", &m.lever_arm_in_body_m);
-    if (!rd.failed() && std::abs(m.mounting_ypr_deg[1]) >= 90) {
-      rd.fail(ma["mounting_ypr_deg"], "machine.mounting_ypr_deg[1]", "pitch must be within (-90, 90)");
-    }
-    c.machine = m;
-  }
-
-  const YAML::Node sv = root["server"];
-  if (rd.section(sv, "server", {"bind", "port", "max_clients", "history", "client_buffer_kib"})) {
-    rd.text(sv, "server", "bind", &c.server.bind);
-    rd.integer(sv, "server", "port", &c.server.port, 0, 65535);
-    rd.integer(sv, "server", "max_clients", &c.server.max_clients, 1, 4096);
-    rd.integer(sv, "server", "history", &c.server.history, 1, 100000);
-    rd.integer(sv, "server", "client_buffer_kib", &c.server.client_buffer_kib, 16, 1 << 20);
-  }
-
-  const YAML::Node gp = root["gpsd"];
-  if (rd.section(gp, "gpsd", {"enabled", "bind", "port", "max_clients", "rate_hz"})) {
-    rd.boolean(gp, "gpsd", "enabled", &c.gpsd.enabled);
-    rd.text(gp, "gpsd", "bind", &c.gpsd.bind);
-    rd.integer(gp, "gpsd", "port", &c.gpsd.port, 0, 65535);
-    rd.integer(gp, "gpsd", "max_clients", &c.gpsd.max_clients, 1, 4096);
-    rd.number(gp, "gpsd", "rate_hz", &c.gpsd.rate_hz, 0.01, 1000);
-  }
-  if (!rd.failed() && c.gpsd.enabled && c.gpsd.port != 0 && c.gpsd.port == c.server.port &&
-      c.gpsd.bind == c.server.bind) {
-    rd.fail(gp["port"], "gpsd.port", "the same as server.port (" + std::to_string(c.server.port) + ")");
-  }
-  const YAML::Node ht = root["http"];
-  if (rd.section(ht, "http", {"enabled", "bind", "port"})) {
-    rd.boolean(ht, "http", "enabled", &c.http.enabled);
-    rd.text(ht, "http", "bind", &c.http.bind);
-    rd.integer(ht, "http", "port", &c.http.port, 0, 65535);
-    in_addr a{};
-    if (!rd.failed() && ::inet_pton(AF_INET, c.http.bind.c_str(), &a) != 1) {
-      rd.fail(ht["bind"], "http.bind", "'" + c.http.bind + "' is not an IPv4 address (e.g. 127.0.0.1)");
-    }
-  }
-  if (!rd.failed() && c.http.enabled && c.http.port != 0) {
-    if (c.http.port == c.server.port && c.http.bind == c.server.bind) {
-      rd.fail(ht["port"], "http.port", "the same as server.port (" + std::to_string(c.server.port) + ")");
-    } else if (c.gpsd.enabled && c.http.port == c.gpsd.port && c.http.bind == c.gpsd.bind) {
-      rd.fail(ht["port"], "http.port", "the same as gpsd.port (" + std::to_string(c.gpsd.port) + ")");
-    }
-  }
-  if (rd.failed()) return makeError(rd.error());
-  return c;
+  devicesSection(rd, root, &c);
+  syntheticSection(rd, root, &c.synthetic);
+  noiseSection(rd, root, &c.noise);
+  alignmentSection(rd, root, &c);
+  stationSection(rd, root, base_dir, &c.station);
+  referenceCheckSection(rd, root, base_dir, &c.reference_check);
+  machineSection(rd, root, &c.machine);
+  portsSections(rd, root, &c);
+  return finish(rd, c);
 }
 
 }  // namespace
 
 Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::string& source,
                                        const std::string& base_dir) {
-  auto loaded = loadYaml(text, source);
-  if (!loaded) return loaded.error();
-  try {
-    return daemonConfigFromYaml(*loaded, source, base_dir);
-  } catch (const std::exception& e) {  // a yaml-cpp accessor's exception: a bug here, but never a crash
-    return makeError(source + ": cannot read: " + e.what());
-  }
+  return readYaml<DaemonConfig>(text, source,
+                                [&](const YAML::Node& root) { return daemonConfigFromYaml(root, source, base_dir); });
 }
 
 Result<DaemonConfig> readDaemonConfig(const std::string& path) {
@@ -551,24 +427,18 @@ Result<DaemonConfig> readDaemonConfig(const std::string& path) {
 Result<StationConfig> readStationFile(const std::string& path) {
   auto text = readFile(path);
   if (!text) return text.error();
-  auto loaded = loadYaml(*text, path);
-  if (!loaded) return loaded.error();
-  StationConfig station;
-  Reader rd(path);
-  try {
-    const YAML::Node root = *loaded;
+  return readYaml<StationConfig>(*text, path, [&](const YAML::Node& root) -> Result<StationConfig> {
+    YamlReader rd(path);
+    StationConfig station;
     if (!root.IsMap() || !root["station"].IsDefined() || !root["station"].IsMap()) {
       rd.fail(root, "station", "missing (a station file holds a `station:` map)");
     } else {
       rd.section(root, "", {"station"});
       stationMap(rd, root["station"], &station);
     }
-  } catch (const std::exception& e) {
-    return makeError(path + ": cannot read: " + e.what());
-  }
-  if (rd.failed()) return makeError(rd.error());
-  station.file = path;
-  return station;
+    station.file = path;
+    return finish(rd, station);
+  });
 }
 
 std::string formatStationBlock(const StationConfig& c) {
