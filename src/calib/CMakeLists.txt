@@ -4,4 +4,4 @@ find_package(Ceres REQUIRED)
 tsattitude_add_library(calib
   SOURCES calibrate.cpp imaging_problem.cpp journal.cpp plan.cpp plan_duration.cpp report.cpp sensor.cpp verify.cpp
   DEPS tsattitude::model tsattitude::formats
-  PRIVATE_DEPS Ceres::ceres yaml-cpp)
+  PRIVATE_DEPS Ceres::ceres)

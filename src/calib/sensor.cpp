@@ -1,10 +1,10 @@
 #include "tsattitude/calib/sensor.h"
 
-#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 
 #include "tsattitude/base/file.h"
+#include "tsattitude/formats/config_reader.h"
 #include "tsattitude/model/rotation.h"
 
 namespace tsattitude::calib {
@@ -20,49 +20,50 @@ Eigen::Matrix3d paperMounting() {
   return m;
 }
 
-std::string where(const std::string& source, const YAML::Node& node, const std::string& field) {
-  const YAML::Mark mark = node.Mark();
-  std::string s = source;
-  if (!mark.is_null()) s += ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
-  return s + ": " + field;
+constexpr formats::YamlWording kWording{"unknown key", "expected a number"};
+
+void cameraSection(const formats::ConfigSection& root, SensorDescription* s) {
+  root.require("camera");
+  const formats::ConfigSection camera = root.section("camera", {"pixel_size_um", "focal_length_mm", "image_size_px"});
+  for (const char* key : {"pixel_size_um", "focal_length_mm", "image_size_px"}) camera.require(key);
+  double pixel_um = 0, focal_mm = 0;
+  camera.number("pixel_size_um", &pixel_um, 0, HUGE_VAL, true);
+  camera.number("focal_length_mm", &focal_mm, 0, HUGE_VAL, true);
+  int size[2] = {0, 0};
+  camera.integers("image_size_px", size, 2, 1, 1 << 20);
+  s->pixel_size_m = pixel_um * 1e-6;
+  s->focal_length_m = focal_mm * 1e-3;
+  s->width_px = size[0];
+  s->height_px = size[1];
 }
 
-Result<double> positive(const std::string& source, const YAML::Node& parent, const char* key, const std::string& path,
-                        bool required, double fallback) {
-  const YAML::Node n = parent[key];
-  if (!n) {
-    if (required) return makeError(where(source, parent, path + key) + " is missing");
-    return fallback;
-  }
-  double v = 0;
-  try {
-    v = n.as<double>();
-  } catch (const YAML::Exception&) {
-    return makeError(where(source, n, path + key) + ": expected a number");
-  }
-  if (!std::isfinite(v) || v <= 0) return makeError(where(source, n, path + key) + ": expected a positive number");
-  return v;
+void mountingSection(const formats::ConfigSection& root, SensorDescription* s) {
+  const formats::ConfigSection mounting =
+      root.section("mounting", {"camera_from_table", "camera_from_inclinometer", "beam_yaw_deg"});
+  mounting.rotation("camera_from_table", &s->camera_from_table);
+  mounting.rotation("camera_from_inclinometer", &s->camera_from_inclinometer);
+  double yaw_deg = s->beam_yaw_rad / kRadPerDeg;
+  mounting.number("beam_yaw_deg", &yaw_deg);
+  s->beam_yaw_rad = yaw_deg * kRadPerDeg;
 }
 
-Result<Eigen::Matrix3d> rotation(const std::string& source, const YAML::Node& parent, const char* key,
-                                 const std::string& path, const Eigen::Matrix3d& fallback) {
-  const YAML::Node n = parent[key];
-  if (!n) return fallback;
-  if (!n.IsSequence() || n.size() != 9) {
-    return makeError(where(source, n, path + key) + ": expected 9 numbers (row-major rotation)");
-  }
-  Eigen::Matrix3d m;
-  for (int i = 0; i < 9; ++i) {
-    try {
-      m(i / 3, i % 3) = n[i].as<double>();
-    } catch (const YAML::Exception&) {
-      return makeError(where(source, n[i], path + key) + ": expected a number");
-    }
-  }
-  if (!model::isRotation(m, 1e-6)) {
-    return makeError(where(source, n, path + key) + ": not a proper rotation (orthonormal, det +1, to 1e-6)");
-  }
-  return m;
+// Each σ (and the range) positive; absent: the paper's.
+void noiseSection(const formats::ConfigSection& root, SensorDescription* s) {
+  const formats::ConfigSection noise = root.section(
+      "noise", {"spot_px", "inclinometer_deg", "total_station_arcsec", "table_arcsec", "inclinometer_range_deg"});
+  double incl_deg = s->noise.inclinometer_sigma_rad / kRadPerDeg;
+  double station_arcsec = s->noise.station_sigma_rad / kRadPerArcsec;
+  double table_arcsec = s->noise.table_sigma_rad / kRadPerArcsec;
+  double range_deg = s->inclinometer_range_rad / kRadPerDeg;
+  noise.number("spot_px", &s->noise.spot_sigma_px, 0, HUGE_VAL, true);
+  noise.number("inclinometer_deg", &incl_deg, 0, HUGE_VAL, true);
+  noise.number("total_station_arcsec", &station_arcsec, 0, HUGE_VAL, true);
+  noise.number("table_arcsec", &table_arcsec, 0, HUGE_VAL, true);
+  noise.number("inclinometer_range_deg", &range_deg, 0, HUGE_VAL, true);
+  if (noise.has("inclinometer_deg")) s->noise.inclinometer_sigma_rad = incl_deg * kRadPerDeg;
+  if (noise.has("total_station_arcsec")) s->noise.station_sigma_rad = station_arcsec * kRadPerArcsec;
+  if (noise.has("table_arcsec")) s->noise.table_sigma_rad = table_arcsec * kRadPerArcsec;
+  if (noise.has("inclinometer_range_deg")) s->inclinometer_range_rad = range_deg * kRadPerDeg;
 }
 
 }  // namespace
@@ -81,81 +82,19 @@ SensorDescription SensorDescription::paper() {
 }
 
 Result<SensorDescription> parseSensorDescription(const std::string& text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::ParserException& e) {
-    return makeError(source + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
-                     ": not YAML: " + e.msg);
-  }
-  if (!root.IsMap()) return makeError(source + ": expected a YAML mapping");
-  if (!root["format"] || root["format"].as<std::string>("") != kSensorFormat) {
-    return makeError(source + ": format: expected '" + std::string(kSensorFormat) + "'");
-  }
-  static const char* const kKnown[] = {"format", "name", "camera", "mounting", "noise"};
-  for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>("");
-    if (std::find(std::begin(kKnown), std::end(kKnown), key) == std::end(kKnown)) {
-      return makeError(where(source, kv.first, key) + ": unknown key");
-    }
-  }
+  auto file = formats::ConfigFile::parse(text, source, {"format", "name", "camera", "mounting", "noise"}, kWording);
+  if (!file) return file.error();
+  const formats::ConfigSection& root = file->root();
+  std::string format;
+  root.text("format", &format);
+  if (format != kSensorFormat) root.fail("format", "expected '" + std::string(kSensorFormat) + "'");
   SensorDescription s = SensorDescription::paper();
-  s.name = root["name"].as<std::string>("");
-  const YAML::Node camera = root["camera"];
-  if (!camera || !camera.IsMap()) return makeError(source + ": camera: missing (pixel_size_um, focal_length_mm, image_size_px)");
-  auto pixel = positive(source, camera, "pixel_size_um", "camera.", true, 0);
-  if (!pixel) return pixel.error();
-  auto focal = positive(source, camera, "focal_length_mm", "camera.", true, 0);
-  if (!focal) return focal.error();
-  s.pixel_size_m = *pixel * 1e-6;
-  s.focal_length_m = *focal * 1e-3;
-  const YAML::Node size = camera["image_size_px"];
-  if (!size || !size.IsSequence() || size.size() != 2) {
-    return makeError(where(source, size ? size : camera, "camera.image_size_px") + ": expected [width, height]");
-  }
-  try {
-    s.width_px = size[0].as<int>();
-    s.height_px = size[1].as<int>();
-  } catch (const YAML::Exception&) {
-    return makeError(where(source, size, "camera.image_size_px") + ": expected two integers");
-  }
-  if (s.width_px <= 0 || s.height_px <= 0) {
-    return makeError(where(source, size, "camera.image_size_px") + ": expected positive sizes");
-  }
-  if (const YAML::Node mounting = root["mounting"]) {
-    auto ct = rotation(source, mounting, "camera_from_table", "mounting.", s.camera_from_table);
-    if (!ct) return ct.error();
-    auto ci = rotation(source, mounting, "camera_from_inclinometer", "mounting.", s.camera_from_inclinometer);
-    if (!ci) return ci.error();
-    s.camera_from_table = *ct;
-    s.camera_from_inclinometer = *ci;
-    if (const YAML::Node yaw = mounting["beam_yaw_deg"]) {
-      try {
-        s.beam_yaw_rad = yaw.as<double>() * kRadPerDeg;
-      } catch (const YAML::Exception&) {
-        return makeError(where(source, yaw, "mounting.beam_yaw_deg") + ": expected a number");
-      }
-    }
-  }
-  if (const YAML::Node noise = root["noise"]) {
-    auto spot = positive(source, noise, "spot_px", "noise.", false, s.noise.spot_sigma_px);
-    if (!spot) return spot.error();
-    auto incl = positive(source, noise, "inclinometer_deg", "noise.", false, s.noise.inclinometer_sigma_rad / kRadPerDeg);
-    if (!incl) return incl.error();
-    auto station = positive(source, noise, "total_station_arcsec", "noise.", false,
-                            s.noise.station_sigma_rad / kRadPerArcsec);
-    if (!station) return station.error();
-    auto table = positive(source, noise, "table_arcsec", "noise.", false, s.noise.table_sigma_rad / kRadPerArcsec);
-    if (!table) return table.error();
-    auto range = positive(source, noise, "inclinometer_range_deg", "noise.", false,
-                          s.inclinometer_range_rad / kRadPerDeg);
-    if (!range) return range.error();
-    s.noise.spot_sigma_px = *spot;
-    s.noise.inclinometer_sigma_rad = *incl * kRadPerDeg;
-    s.noise.station_sigma_rad = *station * kRadPerArcsec;
-    s.noise.table_sigma_rad = *table * kRadPerArcsec;
-    s.inclinometer_range_rad = *range * kRadPerDeg;
-  }
+  s.name.clear();
+  root.text("name", &s.name);
+  cameraSection(root, &s);
+  mountingSection(root, &s);
+  noiseSection(root, &s);
+  if (auto status = file->status(); !status) return status.error();
   return s;
 }
 

@@ -18,17 +18,10 @@
 #include <vector>
 
 #include "tsattitude/base/result.h"
+#include "tsattitude/formats/config_reader.h"  // YamlWording
 #include "yaml_load.h"
 
 namespace tsattitude::formats {
-
-// The words of two messages that existing files' errors used (and their tests assert): an unknown key is an
-// "unknown field" (calibration, daemon) or an "unknown key" (sensor, simulator); text that is not a number is
-// "expected a finite number" (daemon, simulator, bench) or "expected a number" (calibration, sensor).
-struct YamlWording {
-  const char* unknown = "unknown field";
-  const char* not_a_number = "expected a finite number";
-};
 
 class YamlReader {
  public:

@@ -3,169 +3,145 @@
 #include <stdlib.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
-#include <set>
+
+#include "tsattitude/formats/config_reader.h"
 
 namespace tsattitude::sim {
 
 namespace {
 
-// Reads `key` of `node` into `out` if present; records an error naming section.key on a bad value.
-template <typename T>
-void get(const YAML::Node& node, const std::string& section, const char* key, T* out, std::string* error) {
-  if (!error->empty() || !node[key]) return;
-  try {
-    *out = node[key].as<T>();
-  } catch (const YAML::Exception&) {
-    *error = section + "." + key + ": bad value";
+using formats::ConfigSection;
+
+constexpr formats::YamlWording kWording{"unknown key", "expected a finite number"};
+constexpr int kAnyInt = 2147483647;
+
+void unsigned32(const ConfigSection& section, const char* key, std::uint32_t* out) {
+  std::uint64_t v = *out;
+  section.integer(key, &v, 0xffffffffu);
+  *out = static_cast<std::uint32_t>(v);
+}
+
+void worldSection(const ConfigSection& root, DefaultWorldConfig* w) {
+  const ConfigSection s = root.section("world", {"prism_distance_m", "hz_rad", "v_rad", "temperature_c"});
+  s.number("prism_distance_m", &w->prism_distance_m);
+  s.number("hz_rad", &w->hz_rad);
+  s.number("v_rad", &w->v_rad);
+  s.number("temperature_c", &w->temperature_c);
+}
+
+void totalStationSection(const ConfigSection& root, GeoComSimConfig* t) {
+  const ConfigSection s = root.section(
+      "total_station", {"instrument_name", "serial_number", "angle_noise_rad", "distance_noise_m",
+                        "measurement_latency_ms", "fine_adjust_latency_ms", "positioning_latency_ms", "seed"});
+  s.text("instrument_name", &t->instrument_name);
+  int serial = static_cast<int>(t->serial_number);
+  s.integer("serial_number", &serial, -kAnyInt, kAnyInt);
+  t->serial_number = serial;
+  s.number("angle_noise_rad", &t->angle_noise_rad);
+  s.number("distance_noise_m", &t->distance_noise_m);
+  s.integer("measurement_latency_ms", &t->measurement_latency_ms, -kAnyInt, kAnyInt);
+  s.integer("fine_adjust_latency_ms", &t->fine_adjust_latency_ms, -kAnyInt, kAnyInt);
+  s.integer("positioning_latency_ms", &t->positioning_latency_ms, -kAnyInt, kAnyInt);
+  unsigned32(s, "seed", &t->seed);
+}
+
+// The instrument's true set-up among reference prisms (docs/simulator.md).
+void stationSetupSection(const ConfigSection& root, SimStationSetup* st) {
+  const ConfigSection s =
+      root.section("station_setup", {"north_m", "east_m", "height_m", "instrument_height_m", "hz_zero_azimuth_deg",
+                                     "collimation_arcsec", "index_arcsec", "prisms"});
+  s.number("north_m", &st->north_m);
+  s.number("east_m", &st->east_m);
+  s.number("height_m", &st->height_m);
+  s.number("instrument_height_m", &st->instrument_height_m);
+  s.number("hz_zero_azimuth_deg", &st->hz_zero_azimuth_deg);
+  s.number("collimation_arcsec", &st->collimation_arcsec);
+  s.number("index_arcsec", &st->index_arcsec);
+  const ConfigSection prisms = s.list("prisms");
+  for (std::size_t k = 0; k < prisms.size() && !prisms.failed(); ++k) {
+    const ConfigSection item = prisms.item(k, {"name", "north_m", "east_m", "height_m"});
+    SimReferencePrism p;
+    item.text("name", &p.name);
+    item.number("north_m", &p.north_m);
+    item.number("east_m", &p.east_m);
+    item.number("height_m", &p.height_m);
+    if (p.name.empty()) item.fail("name", "missing");
+    if (std::hypot(p.north_m - st->north_m, p.east_m - st->east_m) < 0.1) {
+      item.fail("north_m", "less than 0.1 m from the station");
+    }
+    st->prisms.push_back(p);
   }
 }
 
-void checkKeys(const YAML::Node& node, const std::string& section, const std::set<std::string>& allowed,
-               std::string* error) {
-  if (!error->empty() || !node) return;
-  if (!node.IsMap()) {
-    *error = section + ": expected a mapping";
-    return;
-  }
-  for (const auto& kv : node) {
-    std::string k = kv.first.as<std::string>();
-    if (!allowed.count(k)) {
-      *error = (section.empty() ? "" : section + ".") + k + ": unknown key";
-      return;
-    }
+void inclinometerSection(const ConfigSection& root, InclinometerSimConfig* c) {
+  const ConfigSection s = root.section("inclinometer", {"protocol", "format", "xdr_order", "noise_deg", "range_deg",
+                                                        "serial", "address", "latency_ms", "seed"});
+  if (!s.present()) return;
+  std::string protocol = "jewell-ascii", format = "sim", order = "y-first";
+  int address = c->address;
+  s.text("protocol", &protocol);
+  s.oneOf("protocol", protocol, {"jewell-ascii", "bcd68", "nivel"});
+  s.text("format", &format);
+  s.oneOf("format", format, {"sim", "xdr"});
+  s.text("xdr_order", &order);
+  s.oneOf("xdr_order", order, {"y-first", "x-first"});
+  s.number("noise_deg", &c->noise_deg);
+  // A NIVEL210 measures ±3.00 mrad at most (variant C): its default range, unless given.
+  if (protocol == "nivel") c->range_deg = 3.0e-3 * 180.0 / 3.14159265358979323846;
+  s.number("range_deg", &c->range_deg);
+  s.text("serial", &c->serial);
+  s.integer("address", &address, 0, 255);
+  s.integer("latency_ms", &c->latency_ms, -kAnyInt, kAnyInt);
+  unsigned32(s, "seed", &c->seed);
+  c->protocol = protocol == "bcd68"   ? InclinometerSimProtocol::kBcd68
+                : protocol == "nivel" ? InclinometerSimProtocol::kNivel
+                                      : InclinometerSimProtocol::kJewellAscii;
+  c->xdr = format == "xdr";
+  c->xdr_order = order == "x-first" ? devices::XdrOrder::kXFirst : devices::XdrOrder::kYFirst;
+  c->address = static_cast<std::uint8_t>(address);
+}
+
+void tableSection(const ConfigSection& root, DeviceSimConfig* c) {
+  const ConfigSection s =
+      root.section("table", {"port", "framing", "mode_answer", "identity", "max_rate_deg_s", "max_accel_deg_s2"});
+  if (!s.present()) return;
+  std::string mode_answer = "letters";
+  double rate = c->table_limits[0].max_rate_deg_s, accel = c->table_limits[0].max_accel_deg_s2;
+  s.integer("port", &c->table_port, 0, 65535);
+  s.text("framing", &c->table.framing);
+  s.oneOf("framing", c->table.framing, {"line", "prefixed"});
+  s.text("mode_answer", &mode_answer);
+  s.oneOf("mode_answer", mode_answer, {"letters", "words"});
+  s.text("identity", &c->table.identity);
+  s.number("max_rate_deg_s", &rate, 0, HUGE_VAL, true);
+  s.number("max_accel_deg_s2", &accel, 0, HUGE_VAL, true);
+  c->table.mode_as_words = mode_answer == "words";
+  for (auto& l : c->table_limits) {
+    l.max_rate_deg_s = rate;
+    l.max_accel_deg_s2 = accel;
   }
 }
 
 }  // namespace
 
 Result<DeviceSimConfig> loadDeviceSimConfig(const std::string& path) {
+  auto file = formats::ConfigFile::read(
+      path, {"link_dir", "world", "total_station", "inclinometer", "table", "station_setup"}, kWording);
+  if (!file) return file.error();
   DeviceSimConfig c;
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    return makeError(path + ": " + e.what());
-  }
-  std::string error;
-  if (!root.IsMap()) return makeError(path + ": expected a mapping at the top");
-  checkKeys(root, "", {"link_dir", "world", "total_station", "inclinometer", "table", "station_setup"}, &error);
-  get(root, "", "link_dir", &c.link_dir, &error);
-  const YAML::Node w = root["world"];
-  checkKeys(w, "world", {"prism_distance_m", "hz_rad", "v_rad", "temperature_c"}, &error);
-  if (w) {
-    get(w, "world", "prism_distance_m", &c.world.prism_distance_m, &error);
-    get(w, "world", "hz_rad", &c.world.hz_rad, &error);
-    get(w, "world", "v_rad", &c.world.v_rad, &error);
-    get(w, "world", "temperature_c", &c.world.temperature_c, &error);
-  }
-  const YAML::Node ts = root["total_station"];
-  checkKeys(ts, "total_station",
-            {"instrument_name", "serial_number", "angle_noise_rad", "distance_noise_m", "measurement_latency_ms",
-             "fine_adjust_latency_ms", "positioning_latency_ms", "seed"},
-            &error);
-  if (ts) {
-    get(ts, "total_station", "instrument_name", &c.total_station.instrument_name, &error);
-    get(ts, "total_station", "serial_number", &c.total_station.serial_number, &error);
-    get(ts, "total_station", "angle_noise_rad", &c.total_station.angle_noise_rad, &error);
-    get(ts, "total_station", "distance_noise_m", &c.total_station.distance_noise_m, &error);
-    get(ts, "total_station", "measurement_latency_ms", &c.total_station.measurement_latency_ms, &error);
-    get(ts, "total_station", "fine_adjust_latency_ms", &c.total_station.fine_adjust_latency_ms, &error);
-    get(ts, "total_station", "positioning_latency_ms", &c.total_station.positioning_latency_ms, &error);
-    get(ts, "total_station", "seed", &c.total_station.seed, &error);
-  }
-  // The instrument's true set-up among reference prisms (docs/simulator.md).
-  const YAML::Node su = root["station_setup"];
-  checkKeys(su, "station_setup",
-            {"north_m", "east_m", "height_m", "instrument_height_m", "hz_zero_azimuth_deg", "collimation_arcsec",
-             "index_arcsec", "prisms"},
-            &error);
-  if (su && error.empty()) {
-    SimStationSetup& st = c.total_station.setup;
-    get(su, "station_setup", "north_m", &st.north_m, &error);
-    get(su, "station_setup", "east_m", &st.east_m, &error);
-    get(su, "station_setup", "height_m", &st.height_m, &error);
-    get(su, "station_setup", "instrument_height_m", &st.instrument_height_m, &error);
-    get(su, "station_setup", "hz_zero_azimuth_deg", &st.hz_zero_azimuth_deg, &error);
-    get(su, "station_setup", "collimation_arcsec", &st.collimation_arcsec, &error);
-    get(su, "station_setup", "index_arcsec", &st.index_arcsec, &error);
-    const YAML::Node prisms = su["prisms"];
-    if (error.empty() && prisms && !prisms.IsSequence()) error = "station_setup.prisms: expected a list";
-    for (std::size_t k = 0; error.empty() && prisms && k < prisms.size(); ++k) {
-      const std::string section = "station_setup.prisms[" + std::to_string(k) + "]";
-      checkKeys(prisms[k], section, {"name", "north_m", "east_m", "height_m"}, &error);
-      SimReferencePrism p;
-      get(prisms[k], section, "name", &p.name, &error);
-      get(prisms[k], section, "north_m", &p.north_m, &error);
-      get(prisms[k], section, "east_m", &p.east_m, &error);
-      get(prisms[k], section, "height_m", &p.height_m, &error);
-      if (error.empty() && p.name.empty()) error = section + ".name: missing";
-      if (error.empty() && std::hypot(p.north_m - st.north_m, p.east_m - st.east_m) < 0.1) {
-        error = section + ": less than 0.1 m from the station";
-      }
-      st.prisms.push_back(p);
-    }
-  }
-  const YAML::Node inc = root["inclinometer"];
-  checkKeys(inc, "inclinometer",
-            {"protocol", "format", "xdr_order", "noise_deg", "range_deg", "serial", "address", "latency_ms", "seed"},
-            &error);
-  if (inc) {
-    std::string protocol = "jewell-ascii", format = "sim", order = "y-first";
-    int address = c.inclinometer.address;
-    get(inc, "inclinometer", "protocol", &protocol, &error);
-    get(inc, "inclinometer", "format", &format, &error);
-    get(inc, "inclinometer", "xdr_order", &order, &error);
-    get(inc, "inclinometer", "noise_deg", &c.inclinometer.noise_deg, &error);
-    get(inc, "inclinometer", "range_deg", &c.inclinometer.range_deg, &error);
-    get(inc, "inclinometer", "serial", &c.inclinometer.serial, &error);
-    get(inc, "inclinometer", "address", &address, &error);
-    get(inc, "inclinometer", "latency_ms", &c.inclinometer.latency_ms, &error);
-    get(inc, "inclinometer", "seed", &c.inclinometer.seed, &error);
-    if (error.empty() && protocol != "jewell-ascii" && protocol != "bcd68" && protocol != "nivel") {
-      error = "inclinometer.protocol: '" + protocol + "' is not jewell-ascii, bcd68 or nivel";
-    }
-    // A NIVEL210 measures ±3.00 mrad at most (variant C): its default range, unless given.
-    if (protocol == "nivel" && !inc["range_deg"]) c.inclinometer.range_deg = 3.0e-3 * 180.0 / 3.14159265358979323846;
-    if (error.empty() && format != "sim" && format != "xdr") error = "inclinometer.format: sim or xdr";
-    if (error.empty() && order != "y-first" && order != "x-first") error = "inclinometer.xdr_order: y-first or x-first";
-    if (error.empty() && (address < 0 || address > 255)) error = "inclinometer.address: 0-255";
-    c.inclinometer.protocol = protocol == "bcd68"   ? InclinometerSimProtocol::kBcd68
-                              : protocol == "nivel" ? InclinometerSimProtocol::kNivel
-                                                    : InclinometerSimProtocol::kJewellAscii;
-    c.inclinometer.xdr = format == "xdr";
-    c.inclinometer.xdr_order = order == "x-first" ? devices::XdrOrder::kXFirst : devices::XdrOrder::kYFirst;
-    c.inclinometer.address = static_cast<std::uint8_t>(address);
-  }
-  const YAML::Node tb = root["table"];
-  checkKeys(tb, "table", {"port", "framing", "mode_answer", "identity", "max_rate_deg_s", "max_accel_deg_s2"}, &error);
-  if (tb) {
-    std::string mode_answer = "letters";
-    double rate = c.table_limits[0].max_rate_deg_s, accel = c.table_limits[0].max_accel_deg_s2;
-    get(tb, "table", "port", &c.table_port, &error);
-    get(tb, "table", "framing", &c.table.framing, &error);
-    get(tb, "table", "mode_answer", &mode_answer, &error);
-    get(tb, "table", "identity", &c.table.identity, &error);
-    get(tb, "table", "max_rate_deg_s", &rate, &error);
-    get(tb, "table", "max_accel_deg_s2", &accel, &error);
-    if (error.empty() && c.table.framing != "line" && c.table.framing != "prefixed") {
-      error = "table.framing: line or prefixed";
-    }
-    if (error.empty() && mode_answer != "letters" && mode_answer != "words") error = "table.mode_answer: letters or words";
-    if (error.empty() && (c.table_port < 0 || c.table_port > 65535)) error = "table.port: 0-65535";
-    if (error.empty() && (rate <= 0 || accel <= 0)) error = "table.max_rate_deg_s / max_accel_deg_s2 must be > 0";
-    c.table.mode_as_words = mode_answer == "words";
-    for (auto& l : c.table_limits) {
-      l.max_rate_deg_s = rate;
-      l.max_accel_deg_s2 = accel;
-    }
-  }
-  if (!error.empty()) return makeError(path + ": " + error);
+  const ConfigSection& root = file->root();
+  root.text("link_dir", &c.link_dir);
+  worldSection(root, &c.world);
+  totalStationSection(root, &c.total_station);
+  stationSetupSection(root, &c.total_station.setup);
+  inclinometerSection(root, &c.inclinometer);
+  tableSection(root, &c);
+  if (auto status = file->status(); !status) return status.error();
   return c;
 }
 
