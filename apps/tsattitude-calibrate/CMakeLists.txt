@@ -5,4 +5,4 @@ tsattitude_add_program(tsattitude-calibrate SOURCES main.cpp ${command_sources} 
 target_link_libraries(tsattitude-calibrate PRIVATE tsattitude::calib tsattitude::formats tsattitude::model
                       nlohmann_json::nlohmann_json)
 target_link_libraries(tsattitude-calibrate PRIVATE tsattitude::devices tsattitude::serial tsattitude::camera
-                      tsattitude::spot yaml-cpp)
+                      tsattitude::spot)

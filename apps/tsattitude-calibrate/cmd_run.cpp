@@ -6,7 +6,6 @@
 // message. Then random verification poses, the solve, the verification, the report and the calibration file
 // (atomically).
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <chrono>
@@ -32,6 +31,7 @@
 #include "tsattitude/devices/acl.h"
 #include "tsattitude/devices/geocom.h"
 #include "tsattitude/devices/inclinometer.h"
+#include "tsattitude/formats/bench_config.h"
 #include "tsattitude/formats/calibration.h"
 #include "tsattitude/serial/serial_port.h"
 #include "tsattitude/serial/tcp_client.h"
@@ -40,92 +40,8 @@
 namespace tsattitude::cli {
 namespace {
 
-struct BenchConfigFile {
-  std::string path, text;
-  std::string station_port, inclinometer_port, inclinometer_protocol = "jewell-ascii", table, table_framing = "line";
-  int station_baud = 19200, inclinometer_baud = 9600;
-  std::string camera, sensor, journal = "journal.csv", calibration = "calibration.yaml", report = "report.html";
-  int frames = 5, station_samples = 3, inclinometer_samples = 3, steady_tries = 5, pose_tries = 2;
-  double station_window_rad = 2.0e-5, inclinometer_window_rad = 2.0e-4, settle_timeout_s = 60;
-  int verification_count = 27;
-  std::uint64_t seed = 1;
-  double settle_tolerance_deg = 0.0003, settle_hold_s = 0.3;
-  int spot_radius_px = 12;  // the spot finder's analysis window half-size (SpotFinderConfig::max_radius_px)
-};
-
-std::string folderOf(const std::string& p) {
-  const auto s = p.rfind('/');
-  return s == std::string::npos ? "." : p.substr(0, s);
-}
-std::string resolve(const std::string& base, const std::string& p) {
-  return p.empty() || p[0] == '/' ? p : base + "/" + p;
-}
-
-Result<BenchConfigFile> loadBenchConfig(const std::string& path) {
-  BenchConfigFile c;
-  c.path = path;
-  auto text = readFile(path);
-  if (!text) return text.error();
-  c.text = *text;
-  try {
-    const YAML::Node n = YAML::Load(c.text);
-    auto str = [&](const YAML::Node& parent, const char* key, std::string& out) {
-      if (parent && parent[key]) out = parent[key].as<std::string>();
-    };
-    if (!n["format"] || n["format"].as<std::string>() != "tsattitude-bench/1") {
-      return makeError(path + ": format: expected tsattitude-bench/1");
-    }
-    for (const auto& kv : n) {
-      static const char* known[] = {"format", "total_station", "inclinometer", "table", "camera", "sensor", "journal",
-                                    "calibration", "report", "acquisition", "verification_count", "seed"};
-      const auto k = kv.first.as<std::string>();
-      if (std::find_if(std::begin(known), std::end(known), [&](const char* s) { return k == s; }) == std::end(known)) {
-        return makeError(path + ":" + std::to_string(kv.first.Mark().line + 1) + ": unknown key '" + k + "'");
-      }
-    }
-    str(n["total_station"], "port", c.station_port);
-    if (n["total_station"] && n["total_station"]["baud"]) c.station_baud = n["total_station"]["baud"].as<int>();
-    str(n["inclinometer"], "port", c.inclinometer_port);
-    str(n["inclinometer"], "protocol", c.inclinometer_protocol);
-    if (n["inclinometer"] && n["inclinometer"]["baud"]) c.inclinometer_baud = n["inclinometer"]["baud"].as<int>();
-    str(n["table"], "address", c.table);
-    str(n["table"], "framing", c.table_framing);
-    str(n["camera"], "source", c.camera);
-    if (n["sensor"]) c.sensor = n["sensor"].as<std::string>();
-    if (n["journal"]) c.journal = n["journal"].as<std::string>();
-    if (n["calibration"]) c.calibration = n["calibration"].as<std::string>();
-    if (n["report"]) c.report = n["report"].as<std::string>();
-    if (n["verification_count"]) c.verification_count = n["verification_count"].as<int>();
-    if (n["seed"]) c.seed = n["seed"].as<std::uint64_t>();
-    if (const auto a = n["acquisition"]) {
-      if (a["frames"]) c.frames = a["frames"].as<int>();
-      if (a["station_samples"]) c.station_samples = a["station_samples"].as<int>();
-      if (a["inclinometer_samples"]) c.inclinometer_samples = a["inclinometer_samples"].as<int>();
-      if (a["steady_tries"]) c.steady_tries = a["steady_tries"].as<int>();
-      if (a["station_window_rad"]) c.station_window_rad = a["station_window_rad"].as<double>();
-      if (a["inclinometer_window_rad"]) c.inclinometer_window_rad = a["inclinometer_window_rad"].as<double>();
-      if (a["settle_timeout_s"]) c.settle_timeout_s = a["settle_timeout_s"].as<double>();
-      if (a["settle_tolerance_deg"]) c.settle_tolerance_deg = a["settle_tolerance_deg"].as<double>();
-      if (a["settle_hold_s"]) c.settle_hold_s = a["settle_hold_s"].as<double>();
-      if (a["spot_radius_px"]) c.spot_radius_px = a["spot_radius_px"].as<int>();
-    }
-  } catch (const YAML::Exception& e) {
-    return makeError(path + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) + ": " + e.msg);
-  }
-  if (c.station_port.empty()) return makeError(path + ": total_station.port is required");
-  if (c.inclinometer_port.empty()) return makeError(path + ": inclinometer.port is required");
-  if (c.table.empty()) return makeError(path + ": table.address is required");
-  if (c.camera.empty()) return makeError(path + ": camera.source is required");
-  if (c.frames < 1 || c.station_samples < 1 || c.inclinometer_samples < 1) {
-    return makeError(path + ": acquisition: frames and sample counts must be at least 1");
-  }
-  const std::string base = folderOf(path);
-  c.journal = resolve(base, c.journal);
-  c.calibration = resolve(base, c.calibration);
-  c.report = resolve(base, c.report);
-  c.sensor = resolve(base, c.sensor);
-  return c;
-}
+using BenchConfigFile = formats::BenchConfig;
+Result<BenchConfigFile> loadBenchConfig(const std::string& path) { return formats::readBenchConfig(path); }
 
 std::string configIdentity(const BenchConfigFile& c) {
   return c.path + " (hash " + std::to_string(std::hash<std::string>{}(c.text)) + ")";

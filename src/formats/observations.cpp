@@ -1,10 +1,10 @@
 #include "tsattitude/formats/observations.h"
 
 #include <cmath>
-#include <set>
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
+#include "csv_rows.h"
 
 namespace tsattitude::formats {
 
@@ -14,10 +14,42 @@ constexpr const char* kColumns[] = {"step",  "alpha_deg", "beta_deg", "gamma_deg
                                     "dist_m", "u_px",     "v_px",     "eta_rad",   "mu_rad"};
 constexpr size_t kStandardColumns = sizeof(kColumns) / sizeof(kColumns[0]);
 
-std::string where(const std::string& source, int line) { return source + ":" + std::to_string(line) + ": "; }
+Result<Step> stepOf(std::string_view step, const std::string& where, const std::vector<std::string>& header) {
+  if (step == "reference") return Step::kReference;
+  if (step == "imaging") return Step::kImaging;
+  if (step == "inclinometer") return Step::kInclinometer;
+  if (step == "verification") return Step::kVerification;
+  return makeError(where + csvColumn(0, header) + ": unknown step '" + std::string(step) +
+                   "' (expected reference, imaging, inclinometer or verification)");
+}
 
-std::string columnName(size_t index, const std::vector<std::string>& header) {
-  return "column " + std::to_string(index + 1) + " (" + (index < header.size() ? header[index] : "?") + ")";
+// One data row (its fields trimmed, as many as the header's).
+Result<ObservationRow> observationRow(const std::string& source, int line, const std::vector<std::string_view>& fields,
+                                      const std::vector<std::string>& header) {
+  ObservationRow row;
+  row.line = line;
+  const std::string where = csvWhere(source, line);
+  auto step = stepOf(fields[0], where, header);
+  if (!step) return step.error();
+  row.step = *step;
+  double* targets[] = {&row.alpha_deg, &row.beta_deg, &row.gamma_deg, &row.hz_rad, &row.v_rad, &row.dist_m,
+                       &row.u_px,      &row.v_px,     &row.eta_rad,   &row.mu_rad};
+  const bool u_empty = fields[7].empty(), v_empty = fields[8].empty();
+  if (u_empty != v_empty) {
+    return makeError(where + csvColumn(u_empty ? 7 : 8, header) +
+                     ": empty while the other spot coordinate is not (both empty means no spot)");
+  }
+  row.has_spot = !u_empty;
+  for (size_t i = 1; i < kStandardColumns; ++i) {
+    if (!row.has_spot && (i == 7 || i == 8)) continue;
+    auto value = parseDouble(fields[i]);
+    if (!value || !std::isfinite(*value)) {
+      return makeError(where + csvColumn(i, header) + ": expected a finite number, got '" + std::string(fields[i]) + "'");
+    }
+    *targets[i - 1] = *value;
+  }
+  for (size_t i = kStandardColumns; i < fields.size(); ++i) row.extra.emplace_back(fields[i]);
+  return row;
 }
 
 }  // namespace
@@ -35,85 +67,20 @@ const char* toString(Step step) {
 Result<Observations> parseObservations(const std::string& text, const std::string& source) {
   Observations out;
   out.source = source;
+  const CsvLayout layout{std::vector<std::string>(std::begin(kColumns), std::end(kColumns)), kObservationHeader, true};
   std::vector<std::string> header;
-  int line_number = 0;
-  size_t pos = 0;
-  while (pos < text.size()) {
-    size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    std::string_view line(text.data() + pos, end - pos);
-    pos = end + 1;
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (trim(line).empty()) continue;
-    if (line.front() == '#') {
-      out.comments.emplace_back(trim(line.substr(1)));
-      continue;
-    }
-    auto fields = splitFields(line, ',');
-    if (header.empty()) {
-      std::set<std::string> seen;
-      for (auto f : fields) {
-        std::string name(trim(f));
-        if (name.empty()) return makeError(where(source, line_number) + "header has an empty column name");
-        if (!seen.insert(name).second) {
-          return makeError(where(source, line_number) + "header names column '" + name + "' twice");
-        }
-        header.push_back(name);
-      }
-      for (size_t i = 0; i < kStandardColumns; ++i) {
-        if (i >= header.size() || header[i] != kColumns[i]) {
-          bool present = seen.count(kColumns[i]) > 0;
-          return makeError(where(source, line_number) + "header column " + std::to_string(i + 1) + " must be '" +
-                           kColumns[i] + "'" + (present ? " (it is elsewhere: the order is fixed)" : " (missing)") +
-                           "; expected the header " + kObservationHeader);
-        }
-      }
-      out.extra_columns.assign(header.begin() + kStandardColumns, header.end());
-      continue;
-    }
-    if (fields.size() != header.size()) {
-      return makeError(where(source, line_number) + "has " + std::to_string(fields.size()) + " fields, the header " +
-                       std::to_string(header.size()));
-    }
-    ObservationRow row;
-    row.row = static_cast<int>(out.rows.size()) + 1;
-    row.line = line_number;
-    std::string_view step = trim(fields[0]);
-    if (step == "reference") {
-      row.step = Step::kReference;
-    } else if (step == "imaging") {
-      row.step = Step::kImaging;
-    } else if (step == "inclinometer") {
-      row.step = Step::kInclinometer;
-    } else if (step == "verification") {
-      row.step = Step::kVerification;
-    } else {
-      return makeError(where(source, line_number) + columnName(0, header) + ": unknown step '" + std::string(step) +
-                       "' (expected reference, imaging, inclinometer or verification)");
-    }
-    double* targets[] = {&row.alpha_deg, &row.beta_deg, &row.gamma_deg, &row.hz_rad, &row.v_rad, &row.dist_m,
-                         &row.u_px,      &row.v_px,     &row.eta_rad,   &row.mu_rad};
-    const bool u_empty = trim(fields[7]).empty(), v_empty = trim(fields[8]).empty();
-    if (u_empty != v_empty) {
-      return makeError(where(source, line_number) + columnName(u_empty ? 7 : 8, header) +
-                       ": empty while the other spot coordinate is not (both empty means no spot)");
-    }
-    row.has_spot = !u_empty;
-    for (size_t i = 1; i < kStandardColumns; ++i) {
-      if (!row.has_spot && (i == 7 || i == 8)) continue;
-      std::string_view field = trim(fields[i]);
-      auto value = parseDouble(field);
-      if (!value || !std::isfinite(*value)) {
-        return makeError(where(source, line_number) + columnName(i, header) + ": expected a finite number, got '" +
-                         std::string(field) + "'");
-      }
-      *targets[i - 1] = *value;
-    }
-    for (size_t i = kStandardColumns; i < fields.size(); ++i) row.extra.emplace_back(trim(fields[i]));
-    out.rows.push_back(std::move(row));
-  }
-  if (header.empty()) return makeError(source + ": no header line (expected " + kObservationHeader + ")");
+  auto s = readCsvRows(
+      text, source, layout,
+      [&](int line, const std::vector<std::string_view>& fields, const std::vector<std::string>& h) -> Status {
+        auto row = observationRow(source, line, fields, h);
+        if (!row) return row.error();
+        row->row = static_cast<int>(out.rows.size()) + 1;
+        out.rows.push_back(std::move(*row));
+        return {};
+      },
+      [&](const std::string& comment) { out.comments.push_back(comment); }, &header);
+  if (!s) return s.error();
+  out.extra_columns.assign(header.begin() + kStandardColumns, header.end());
   return out;
 }
 

@@ -7,6 +7,7 @@
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
+#include "csv_rows.h"
 
 namespace tsattitude::formats {
 
@@ -14,50 +15,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-std::string where(const std::string& source, int line) { return source + ":" + std::to_string(line) + ": "; }
-
-// Splits `text` into data rows under a header whose first columns must be `columns` (further ones ignored).
-// Calls row(line, fields) for each; stops at the first error.
-template <typename RowFn>
-Status readRows(const std::string& text, const std::string& source, const std::vector<std::string>& columns,
-                const char* header_text, RowFn&& row) {
-  std::vector<std::string> header;
-  int line_number = 0;
-  size_t pos = 0;
-  while (pos < text.size()) {
-    size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    std::string_view line(text.data() + pos, end - pos);
-    pos = end + 1;
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (trim(line).empty() || line.front() == '#') continue;
-    auto fields = splitFields(line, ',');
-    if (header.empty()) {
-      for (auto f : fields) header.emplace_back(trim(f));
-      for (size_t i = 0; i < columns.size(); ++i) {
-        if (i >= header.size() || header[i] != columns[i]) {
-          return makeError(where(source, line_number) + "header column " + std::to_string(i + 1) + " must be '" +
-                           columns[i] + "'; expected the header " + header_text);
-        }
-      }
-      continue;
-    }
-    if (fields.size() != header.size()) {
-      return makeError(where(source, line_number) + "has " + std::to_string(fields.size()) + " fields, the header " +
-                       std::to_string(header.size()));
-    }
-    std::vector<std::string_view> trimmed;
-    for (auto f : fields) trimmed.push_back(trim(f));
-    if (auto s = row(line_number, trimmed, header); !s) return s;
-  }
-  if (header.empty()) return makeError(source + ": no header line (expected " + header_text + ")");
-  return {};
-}
-
-std::string column(size_t i, const std::vector<std::string>& header) {
-  return "column " + std::to_string(i + 1) + " (" + header[i] + ")";
-}
+std::string where(const std::string& source, int line) { return csvWhere(source, line); }
+std::string column(size_t i, const std::vector<std::string>& header) { return csvColumn(i, header); }
 
 Result<double> number(const std::string& source, int line, size_t i, const std::vector<std::string_view>& fields,
                       const std::vector<std::string>& header) {
@@ -88,7 +47,7 @@ Result<ControlPointFile> parseControlPoints(const std::string& text, const std::
   ControlPointFile out;
   out.source = source;
   std::map<std::string, int> seen;
-  auto s = readRows(text, source, {"point", "north_m", "east_m", "height_m", "target_height_m"}, kControlHeader,
+  auto s = readCsvRows(text, source, {{"point", "north_m", "east_m", "height_m", "target_height_m"}, kControlHeader},
                     [&](int line, const std::vector<std::string_view>& f, const std::vector<std::string>& h) -> Status {
                       ControlPointRow r;
                       r.line = line;
@@ -123,8 +82,8 @@ Result<StationObservationFile> parseStationObservations(const std::string& text,
   StationObservationFile out;
   out.source = source;
   std::map<std::pair<std::string, int>, int> seen;
-  auto s = readRows(
-      text, source, {"point", "face", "hz_rad", "v_rad", "slope_distance_m"}, kStationObservationHeader,
+  auto s = readCsvRows(
+      text, source, {{"point", "face", "hz_rad", "v_rad", "slope_distance_m"}, kStationObservationHeader},
       [&](int line, const std::vector<std::string_view>& f, const std::vector<std::string>& h) -> Status {
         StationObservationRow r;
         r.line = line;
