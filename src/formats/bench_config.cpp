@@ -11,30 +11,29 @@ std::string resolve(const std::string& base, const std::string& p) {
   return p.empty() || p[0] == '/' ? p : base + "/" + p;
 }
 
-// A section's required text field (`what` says what it is).
-void requiredText(YamlReader& rd, const YAML::Node& map, const std::string& parent, const char* key,
-                  std::string* out, const std::string& what) {
-  rd.text(map, parent, key, out);
-  if (!rd.failed() && out->empty()) rd.fail(map, YamlReader::join(parent, key), "missing (" + what + ")");
+// The text field `key` of the section `name`, required (`what` says what it is).
+void requiredText(YamlReader& rd, const YAML::Node& root, const char* name, const char* key, std::string* out,
+                  const std::string& what) {
+  const YAML::Node section = root[name];
+  rd.text(section, name, key, out);
+  if (!rd.failed() && out->empty()) {
+    rd.fail(section.IsDefined() ? section : root, YamlReader::join(name, key), "missing (" + what + ")");
+  }
 }
 
 void devicesSections(YamlReader& rd, const YAML::Node& root, BenchConfig* c) {
-  const YAML::Node ts = root["total_station"];
-  rd.section(ts, "total_station", {"port", "baud"});
-  requiredText(rd, ts.IsMap() ? ts : root, "total_station", "port", &c->station_port, "the total station's port");
-  rd.integer(ts, "total_station", "baud", &c->station_baud, 300, 921600);
-  const YAML::Node inc = root["inclinometer"];
-  rd.section(inc, "inclinometer", {"port", "protocol", "baud"});
-  requiredText(rd, inc.IsMap() ? inc : root, "inclinometer", "port", &c->inclinometer_port, "the inclinometer's port");
-  rd.text(inc, "inclinometer", "protocol", &c->inclinometer_protocol);
-  rd.integer(inc, "inclinometer", "baud", &c->inclinometer_baud, 300, 921600);
-  const YAML::Node table = root["table"];
-  rd.section(table, "table", {"address", "framing"});
-  requiredText(rd, table.IsMap() ? table : root, "table", "address", &c->table, "the table's HOST:PORT");
-  rd.text(table, "table", "framing", &c->table_framing);
-  const YAML::Node camera = root["camera"];
-  rd.section(camera, "camera", {"source"});
-  requiredText(rd, camera.IsMap() ? camera : root, "camera", "source", &c->camera, "the camera's source");
+  rd.section(root["total_station"], "total_station", {"port", "baud"});
+  requiredText(rd, root, "total_station", "port", &c->station_port, "the total station's port");
+  rd.integer(root["total_station"], "total_station", "baud", &c->station_baud, 300, 921600);
+  rd.section(root["inclinometer"], "inclinometer", {"port", "protocol", "baud"});
+  requiredText(rd, root, "inclinometer", "port", &c->inclinometer_port, "the inclinometer's port");
+  rd.text(root["inclinometer"], "inclinometer", "protocol", &c->inclinometer_protocol);
+  rd.integer(root["inclinometer"], "inclinometer", "baud", &c->inclinometer_baud, 300, 921600);
+  rd.section(root["table"], "table", {"address", "framing"});
+  requiredText(rd, root, "table", "address", &c->table, "the table's HOST:PORT");
+  rd.text(root["table"], "table", "framing", &c->table_framing);
+  rd.section(root["camera"], "camera", {"source"});
+  requiredText(rd, root, "camera", "source", &c->camera, "the camera's source");
 }
 
 void acquisitionSection(YamlReader& rd, const YAML::Node& root, BenchConfig* c) {

@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <sstream>
 
 #include "tsattitude/base/parse.h"
@@ -17,6 +18,13 @@ std::string listed(std::initializer_list<const char*> words) {
 }
 
 std::string scalarOf(const YAML::Node& n) { return n.IsScalar() ? n.Scalar() : std::string("?"); }
+
+// map[key], or an undefined node when `map` is not a map (or is itself missing: yaml-cpp throws InvalidNode for a
+// subscript of a missing node).
+YAML::Node child(const YAML::Node& map, const char* key) {
+  if (!map.IsDefined() || !map.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+  return map[key];
+}
 
 }  // namespace
 
@@ -49,11 +57,11 @@ bool YamlReader::section(const YAML::Node& n, const std::string& field, std::ini
 
 bool YamlReader::require(const YAML::Node& map, const std::string& parent, const char* key) {
   if (failed()) return false;
-  if (!map.IsMap()) {
+  if (map.IsDefined() && !map.IsMap()) {
     fail(map, parent, "expected a map");
     return false;
   }
-  if (!map[key].IsDefined()) fail(map, join(parent, key), "missing");
+  if (!child(map, key).IsDefined()) fail(map, join(parent, key), "missing");
   return !failed();
 }
 
@@ -78,7 +86,7 @@ double YamlReader::numberOf(const YAML::Node& n, const std::string& field) {
 void YamlReader::number(const YAML::Node& map, const std::string& parent, const char* key, double* out, double min,
                         double max, bool above_min) {
   if (failed()) return;
-  const YAML::Node n = map[key];
+  const YAML::Node n = child(map, key);
   if (!present(n)) return;
   const std::string field = join(parent, key);
   const double v = numberOf(n, field);
@@ -93,52 +101,47 @@ void YamlReader::number(const YAML::Node& map, const std::string& parent, const 
 
 void YamlReader::number(const YAML::Node& map, const std::string& parent, const char* key,
                         std::optional<double>* out, double min, double max, bool above_min) {
-  if (failed() || !present(map[key])) return;
+  if (failed() || !present(child(map, key))) return;
   double v = 0;
   number(map, parent, key, &v, min, max, above_min);
   if (!failed()) *out = v;
 }
 
-void YamlReader::integer(const YAML::Node& map, const std::string& parent, const char* key, int* out, int min,
-                         int max) {
-  if (failed()) return;
-  const YAML::Node n = map[key];
-  if (!present(n)) return;
+std::optional<std::int64_t> YamlReader::integerIn(const YAML::Node& map, const std::string& parent, const char* key,
+                                                  std::int64_t min, std::int64_t max) {
+  if (failed()) return std::nullopt;
+  const YAML::Node n = child(map, key);
+  if (!present(n)) return std::nullopt;
   const std::string field = join(parent, key);
   auto v = n.IsScalar() ? parseInt(trim(n.Scalar())) : std::nullopt;
-  if (!v) return fail(n, field, "expected an integer, got '" + scalarOf(n) + "'");
-  if (*v < min || *v > max) {
-    return fail(n, field, "must be within [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + n.Scalar());
+  if (!v) {
+    fail(n, field, "expected an integer, got '" + scalarOf(n) + "'");
+  } else if (*v < min || *v > max) {
+    fail(n, field, "must be within [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + n.Scalar());
   }
-  *out = static_cast<int>(*v);
+  return failed() ? std::nullopt : v;
+}
+
+void YamlReader::integer(const YAML::Node& map, const std::string& parent, const char* key, int* out, int min,
+                         int max) {
+  if (auto v = integerIn(map, parent, key, min, max)) *out = static_cast<int>(*v);
 }
 
 void YamlReader::integer(const YAML::Node& map, const std::string& parent, const char* key, std::optional<int>* out,
                          int min, int max) {
-  if (failed() || !present(map[key])) return;
-  int v = 0;
-  integer(map, parent, key, &v, min, max);
-  if (!failed()) *out = v;
+  if (auto v = integerIn(map, parent, key, min, max)) *out = static_cast<int>(*v);
 }
 
 void YamlReader::integer(const YAML::Node& map, const std::string& parent, const char* key, std::uint64_t* out,
                          std::uint64_t max) {
-  if (failed()) return;
-  const YAML::Node n = map[key];
-  if (!present(n)) return;
-  const std::string field = join(parent, key);
-  auto v = n.IsScalar() ? parseInt(trim(n.Scalar())) : std::nullopt;
-  if (!v) return fail(n, field, "expected an integer, got '" + scalarOf(n) + "'");
-  if (*v < 0 || static_cast<std::uint64_t>(*v) > max) {
-    return fail(n, field, "must be within [0, " + std::to_string(max) + "], got " + n.Scalar());
-  }
-  *out = static_cast<std::uint64_t>(*v);
+  const auto limit = static_cast<std::int64_t>(std::min<std::uint64_t>(max, INT64_MAX));
+  if (auto v = integerIn(map, parent, key, 0, limit)) *out = static_cast<std::uint64_t>(*v);
 }
 
 void YamlReader::wholeNumber(const YAML::Node& map, const std::string& parent, const char* key, int* out, int min,
                              int max) {
   if (failed() || !require(map, parent, key)) return;
-  const YAML::Node n = map[key];
+  const YAML::Node n = child(map, key);
   const double v = numberOf(n, join(parent, key));
   if (failed()) return;
   if (v != std::floor(v) || v < min || v > max) {
@@ -152,7 +155,7 @@ void YamlReader::wholeNumber(const YAML::Node& map, const std::string& parent, c
 void YamlReader::text(const YAML::Node& map, const std::string& parent, const char* key, std::string* out,
                       bool non_empty) {
   if (failed()) return;
-  const YAML::Node n = map[key];
+  const YAML::Node n = child(map, key);
   if (!present(n)) return;
   if (!n.IsScalar()) return fail(n, join(parent, key), "expected text");
   if (non_empty && n.Scalar().empty()) return fail(n, join(parent, key), "expected non-empty text");
@@ -161,7 +164,7 @@ void YamlReader::text(const YAML::Node& map, const std::string& parent, const ch
 
 void YamlReader::boolean(const YAML::Node& map, const std::string& parent, const char* key, bool* out) {
   if (failed()) return;
-  const YAML::Node n = map[key];
+  const YAML::Node n = child(map, key);
   if (!present(n)) return;
   const std::string s = n.IsScalar() ? n.Scalar() : "";
   if (s == "true" || s == "yes" || s == "on") {
@@ -177,7 +180,7 @@ std::vector<double> YamlReader::numbers(const YAML::Node& map, const std::string
                                         std::size_t count) {
   std::vector<double> out;
   if (!require(map, parent, key)) return out;
-  const YAML::Node n = map[key];
+  const YAML::Node n = child(map, key);
   const std::string field = join(parent, key);
   if (!n.IsSequence()) {
     fail(n, field, "expected a list of " + std::to_string(count) + " numbers");
@@ -193,7 +196,7 @@ std::vector<double> YamlReader::numbers(const YAML::Node& map, const std::string
 
 void YamlReader::vector3(const YAML::Node& map, const std::string& parent, const char* key, Eigen::Vector3d* out) {
   if (failed()) return;
-  const YAML::Node n = map[key];
+  const YAML::Node n = child(map, key);
   if (!present(n)) return;
   const std::string field = join(parent, key);
   if (!n.IsSequence() || n.size() != 3) return fail(n, field, "expected a list of 3 numbers");
@@ -211,10 +214,10 @@ void YamlReader::rotation(const YAML::Node& map, const std::string& parent, cons
   if (orth > 1e-6) {
     std::ostringstream s;
     s << "not a rotation: ‖RᵀR − I‖ = " << orth << " > 1e-6";
-    return fail(map[key], join(parent, key), s.str());
+    return fail(child(map, key), join(parent, key), s.str());
   }
   if (r.determinant() < 0) {
-    return fail(map[key], join(parent, key), "not a rotation: det = " + formatDouble(r.determinant()) + " (a reflection)");
+    return fail(child(map, key), join(parent, key), "not a rotation: det = " + formatDouble(r.determinant()) + " (a reflection)");
   }
   *out = r;
 }
@@ -225,7 +228,7 @@ void YamlReader::oneOf(const YAML::Node& map, const std::string& parent, const c
   for (const char* a : allowed) {
     if (value == a) return;
   }
-  fail(map[key], join(parent, key), "'" + value + "' is not one of: " + listed(allowed));
+  fail(child(map, key), join(parent, key), "'" + value + "' is not one of: " + listed(allowed));
 }
 
 }  // namespace tsattitude::formats

@@ -79,6 +79,10 @@ class YamlReader {
   double numberOf(const YAML::Node& n, const std::string& field);
 
  private:
+  // The integer at map[key] within [min, max]; none when absent or after an error.
+  std::optional<std::int64_t> integerIn(const YAML::Node& map, const std::string& parent, const char* key,
+                                        std::int64_t min, std::int64_t max);
+
   std::string source_;
   YamlWording wording_;
   std::string error_;
