@@ -85,6 +85,43 @@ void serialDevice(YamlReader& rd, const YAML::Node& n, const std::string& field,
   if (!rd.failed()) sampleTiming(rd, n["timing"], field + ".timing", &d->timing);
 }
 
+// station.control_points: the points the set-up was solved from.
+void stationControlPoints(YamlReader& rd, const YAML::Node& cp, std::vector<StationControlPointConfig>* out) {
+  if (rd.failed() || !YamlReader::present(cp)) return;
+  if (!cp.IsSequence()) return rd.fail(cp, "station.control_points", "expected a list");
+  for (std::size_t i = 0; i < cp.size() && !rd.failed(); ++i) {
+    const std::string field = YamlReader::index("station.control_points", i);
+    const YAML::Node p = cp[i];
+    if (!rd.section(p, field, {"point", "north_m", "east_m", "height_m", "target_height_m"})) {
+      if (!rd.failed()) rd.fail(p, field, "expected a map");
+      return;
+    }
+    StationControlPointConfig point;
+    rd.text(p, field, "point", &point.point);
+    if (!rd.failed() && point.point.empty()) return rd.fail(p, field + ".point", "missing");
+    for (const char* key : {"north_m", "east_m", "height_m"}) {
+      if (!rd.failed() && !YamlReader::present(p[key])) return rd.fail(p, field + "." + key, "missing");
+    }
+    rd.number(p, field, "north_m", &point.north_m);
+    rd.number(p, field, "east_m", &point.east_m);
+    rd.number(p, field, "height_m", &point.height_m);
+    rd.number(p, field, "target_height_m", &point.target_height_m, -10, 10);
+    out->push_back(point);
+  }
+}
+
+// station.rejected: the names of the points left out.
+void stationRejected(YamlReader& rd, const YAML::Node& rj, std::vector<std::string>* out) {
+  if (rd.failed() || !YamlReader::present(rj)) return;
+  if (!rj.IsSequence()) return rd.fail(rj, "station.rejected", "expected a list of point names");
+  for (std::size_t i = 0; i < rj.size(); ++i) {
+    if (!rj[i].IsScalar() || rj[i].Scalar().empty()) {
+      return rd.fail(rj[i], YamlReader::index("station.rejected", i), "expected a point name");
+    }
+    out->push_back(rj[i].Scalar());
+  }
+}
+
 void stationMap(YamlReader& rd, const YAML::Node& st, StationConfig* out) {
   if (!rd.section(st, "station",
                   {"north_m", "east_m", "height_m", "instrument_height_m", "hz_zero_azimuth_deg", "sigma", "sigma0",
@@ -106,45 +143,14 @@ void stationMap(YamlReader& rd, const YAML::Node& st, StationConfig* out) {
     rd.number(sg, "station.sigma", "hz_zero_azimuth_arcsec", &s.hz_zero_azimuth_arcsec, 0);
     c.sigma = s;
   }
-  if (st["sigma0"].IsDefined() && !st["sigma0"].IsNull()) {
+  if (YamlReader::present(st["sigma0"])) {
     double s0 = 0;
     rd.number(st, "station", "sigma0", &s0, 0);
     c.sigma0 = s0;
   }
   rd.text(st, "station", "created", &c.created);
-  const YAML::Node cp = st["control_points"];
-  if (!rd.failed() && cp.IsDefined() && !cp.IsNull()) {
-    if (!cp.IsSequence()) return rd.fail(cp, "station.control_points", "expected a list");
-    for (std::size_t i = 0; i < cp.size() && !rd.failed(); ++i) {
-      const std::string field = "station.control_points[" + std::to_string(i) + "]";
-      const YAML::Node p = cp[i];
-      if (!rd.section(p, field, {"point", "north_m", "east_m", "height_m", "target_height_m"})) {
-        if (!rd.failed()) rd.fail(p, field, "expected a map");
-        return;
-      }
-      StationControlPointConfig point;
-      rd.text(p, field, "point", &point.point);
-      if (!rd.failed() && point.point.empty()) return rd.fail(p, field + ".point", "missing");
-      for (const char* key : {"north_m", "east_m", "height_m"}) {
-        if (!rd.failed() && (!p[key].IsDefined() || p[key].IsNull())) return rd.fail(p, field + "." + key, "missing");
-      }
-      rd.number(p, field, "north_m", &point.north_m);
-      rd.number(p, field, "east_m", &point.east_m);
-      rd.number(p, field, "height_m", &point.height_m);
-      rd.number(p, field, "target_height_m", &point.target_height_m, -10, 10);
-      c.control_points.push_back(point);
-    }
-  }
-  const YAML::Node rj = st["rejected"];
-  if (!rd.failed() && rj.IsDefined() && !rj.IsNull()) {
-    if (!rj.IsSequence()) return rd.fail(rj, "station.rejected", "expected a list of point names");
-    for (std::size_t i = 0; i < rj.size(); ++i) {
-      if (!rj[i].IsScalar() || rj[i].Scalar().empty()) {
-        return rd.fail(rj[i], "station.rejected[" + std::to_string(i) + "]", "expected a point name");
-      }
-      c.rejected.push_back(rj[i].Scalar());
-    }
-  }
+  stationControlPoints(rd, st["control_points"], &c.control_points);
+  stationRejected(rd, st["rejected"], &c.rejected);
 }
 
 // A YAML double-quoted scalar that reads back as exactly `s`: '"', '\\' and control bytes escaped.
