@@ -6,11 +6,8 @@
 #include <memory>
 
 #include "probe.h"
-#include "tsattitude/devices/acl.h"
-#include "tsattitude/devices/geocom.h"
-#include "tsattitude/devices/inclinometer.h"
-#include "tsattitude/serial/serial_port.h"
-#include "tsattitude/serial/tcp_client.h"
+#include "tsattitude/devices/geocom_codec.h"
+#include "tsattitude/devices/registry.h"
 
 namespace tsattitude::cli {
 namespace {
@@ -34,18 +31,14 @@ void addLinkOptions(CLI::App* cmd, LinkOptions* o, const std::string& protocols,
   cmd->add_option("--timeout-ms", o->timeout_ms, "reply timeout");
 }
 
-// A path opens a SerialPort; HOST:PORT (not starting with '/') a TCP connection.
 Result<std::unique_ptr<serial::ByteTransport>> openTransport(const LinkOptions& o, int default_baud) {
-  if (!o.port.empty() && o.port[0] != '/' && o.port.find(':') != std::string::npos) {
-    auto hp = serial::parseHostPort(o.port);
-    if (!hp) return hp.error();
-    return std::unique_ptr<serial::ByteTransport>(std::make_unique<serial::TcpClient>(hp->host, hp->port));
-  }
-  serial::SerialSettings s;
-  s.baud = o.baud > 0 ? o.baud : default_baud;
-  auto framed = serial::parseFraming(o.framing, s);
-  if (!framed) return framed.error();
-  return std::unique_ptr<serial::ByteTransport>(std::make_unique<serial::SerialPort>(o.port, *framed));
+  return devices::openLink(o.port, o.baud > 0 ? o.baud : default_baud, o.framing);
+}
+
+devices::DriverSettings settingsFrom(const LinkOptions& o) {
+  devices::DriverSettings s;
+  if (o.timeout_ms > 0) s.timeout_ms = o.timeout_ms;
+  return s;
 }
 
 int fail(const std::string& message) {
@@ -60,22 +53,22 @@ std::function<int()> setupTotalStation(CLI::App& probe) {
   auto crc = std::make_shared<bool>(false);
   o->protocol = "geocom";
   CLI::App* cmd = probe.add_subcommand("total-station", "GeoCOM total station: identity, angles, distance");
-  addLinkOptions(cmd, o.get(), "geocom", 19200);
+  addLinkOptions(cmd, o.get(), devices::protocolList(devices::DeviceKind::kTotalStation), 19200);
   cmd->add_flag("--crc", *crc, "use GeoCOM CRC-16 (newer firmware)");
   return [o, crc] {
-    if (o->protocol != "geocom") return fail("unknown total-station protocol '" + o->protocol + "' (geocom)");
     auto transport = openTransport(*o, 19200);
     if (!transport) return fail(transport.message());
-    devices::GeoComOptions opt;
-    opt.crc = *crc;
-    opt.wait_time_ms = 3000;  // GetSimpleMea may wait this long for the distance started just before
-    if (o->timeout_ms > 0) opt.timeout_ms = o->timeout_ms;
-    devices::GeoComTotalStation ts(std::move(*transport), opt);
+    devices::DriverSettings settings = settingsFrom(*o);
+    settings.crc = *crc;
+    settings.wait_time_ms = 3000;  // GetSimpleMea may wait this long for the distance started just before
+    auto station = devices::openTotalStation(o->protocol, std::move(*transport), settings);
+    if (!station) return fail(station.message());
+    devices::TotalStation& ts = **station;
     auto id = ts.identify();
     if (!id) return fail(id.message());
     std::printf("instrument: %s\nserial number: %lld\ngeocom: %s\nfirmware: %s\n", id->instrument_name.c_str(),
                 static_cast<long long>(id->serial_number), id->geocom_version.c_str(), id->firmware_version.c_str());
-    auto started = ts.doMeasure(1, opt.incline_mode);  // TMC_DEF_DIST: one distance for the reading below
+    auto started = ts.startDistance();  // TMC_DEF_DIST: one distance for the reading below
     if (!started) return fail(started.message());
     auto m = ts.measure();
     if (!m) return fail(m.message());
@@ -95,23 +88,21 @@ std::function<int()> setupInclinometer(CLI::App& probe) {
   auto order = std::make_shared<std::string>("y-first");
   o->protocol = "jewell-ascii";
   CLI::App* cmd = probe.add_subcommand("inclinometer", "biaxial inclinometer: identity and one reading");
-  addLinkOptions(cmd, o.get(), "jewell-ascii, bcd68 or nivel", 9600);
+  addLinkOptions(cmd, o.get(), devices::protocolList(devices::DeviceKind::kInclinometer), 9600);
   cmd->add_option("--xdr-order", *order, "XDR axis order: y-first (B's format line) or x-first (its example)");
   return [o, order] {
-    auto protocol = devices::parseInclinometerProtocol(o->protocol);
-    if (!protocol) return fail(protocol.message());
     if (*order != "y-first" && *order != "x-first") return fail("--xdr-order: y-first or x-first");
     auto transport = openTransport(*o, 9600);
     if (!transport) return fail(transport.message());
-    devices::InclinometerOptions opt;
-    opt.protocol = *protocol;
-    opt.xdr_order = *order == "x-first" ? devices::XdrOrder::kXFirst : devices::XdrOrder::kYFirst;
-    if (o->timeout_ms > 0) opt.timeout_ms = o->timeout_ms;
-    if (opt.protocol == devices::InclinometerProtocol::kNivel) {
-      opt.rated_range_rad = 3.0e-3;  // NIVEL210 variant C, the widest (B §2.1)
-      if (o->timeout_ms <= 0) opt.timeout_ms = 3000;  // `G A` takes about 2 s on a real NIVEL
+    devices::DriverSettings settings = settingsFrom(*o);
+    settings.xdr_order = *order;
+    if (o->protocol == "nivel") {
+      settings.rated_range_rad = 3.0e-3;  // NIVEL210 variant C, the widest (B §2.1)
+      if (o->timeout_ms <= 0) settings.timeout_ms = 3000;  // `G A` takes about 2 s on a real NIVEL
     }
-    devices::SerialInclinometer inc(std::move(*transport), opt);
+    auto inclinometer = devices::openInclinometer(o->protocol, std::move(*transport), settings);
+    if (!inclinometer) return fail(inclinometer.message());
+    devices::Inclinometer& inc = **inclinometer;
     auto id = inc.identify();
     if (!id) return fail(id.message());
     std::printf("instrument: %s\n", id->c_str());
@@ -129,17 +120,17 @@ std::function<int()> setupTable(CLI::App& probe) {
   auto reply = std::make_shared<std::string>("line");
   o->protocol = "acl";
   CLI::App* cmd = probe.add_subcommand("table", "rotary table (Acutronic ACL): identity and axis positions");
-  addLinkOptions(cmd, o.get(), "acl", 9600);
+  addLinkOptions(cmd, o.get(), devices::protocolList(devices::DeviceKind::kRotaryTable), 9600);
   cmd->add_option("--reply-framing", *reply, "ACL reply framing: line or prefixed (docs/devices.md B §6.1)");
   return [o, reply] {
-    if (o->protocol != "acl") return fail("unknown table protocol '" + o->protocol + "' (acl)");
-    auto framing = devices::makeAclFraming(*reply);
-    if (!framing) return fail("--reply-framing: line or prefixed");
+    if (*reply != "line" && *reply != "prefixed") return fail("--reply-framing: line or prefixed");
     auto transport = openTransport(*o, 9600);
     if (!transport) return fail(transport.message());
-    devices::AclOptions opt;
-    if (o->timeout_ms > 0) opt.timeout_ms = o->timeout_ms;
-    devices::AclTable table(std::move(*transport), std::move(framing), opt);
+    devices::DriverSettings settings = settingsFrom(*o);
+    settings.reply_framing = *reply;
+    auto opened = devices::openRotaryTable(o->protocol, std::move(*transport), settings);
+    if (!opened) return fail(opened.message());
+    devices::RotaryTable& table = **opened;
     auto id = table.identify();
     if (!id) return fail(id.message());
     std::printf("instrument: %s\n", id->c_str());

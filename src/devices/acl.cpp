@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "tsattitude/base/parse.h"
+#include "tsattitude/devices/registry.h"
 
 namespace tsattitude::devices {
 
@@ -123,31 +124,24 @@ Result<std::string> AclTable::transact(const std::string& message) {
   if (!connect()) return makeError(dev + ": ACL: not connected (" + health().detail + ")");
   bool expect = framing_->commandsAnswered() || message.find('?') != std::string::npos;
   transport_->discardInput();  // a late answer to an earlier, timed-out query must not pass for this one's
-  if (!transport_->writeAll(message + "\n", options_.timeout_ms).ok()) {
-    onDisconnected(dev + ": write failed");
-    return makeError(dev + ": ACL '" + message + "': not connected (write failed)");
+  std::optional<AclReply> found;
+  ReplyFeed feed;
+  if (expect) {
+    feed = [&](const std::uint8_t* data, std::size_t n) {
+      if (!framing_->feed(data, n, [&](const AclReply& r) {
+            if (!found) found = r;
+          })) {
+        onProtocolError();
+      }
+      return found.has_value();
+    };
+  }
+  const RequestOutcome outcome = request(*transport_, message + "\n", options_.timeout_ms, feed);
+  if (outcome.status == RequestStatus::kNotConnected) {
+    return makeError(dev + ": ACL '" + message + "': not connected (" + outcome.detail + ")");
   }
   if (!expect) return std::string();
-  MonoNs deadline = monotonicNowNs() + static_cast<MonoNs>(options_.timeout_ms) * 1'000'000;
-  std::optional<AclReply> found;
-  std::uint8_t buffer[512];
-  while (!found) {
-    MonoNs left_ms = (deadline - monotonicNowNs()) / 1'000'000;
-    if (left_ms <= 0) break;
-    serial::ReadOutcome got = transport_->read(buffer, sizeof buffer, static_cast<int>(left_ms));
-    if (got.status == serial::IoStatus::kTimeout) break;
-    if (got.status != serial::IoStatus::kOk) {
-      onDisconnected(got.message);
-      return makeError(dev + ": ACL '" + message + "': not connected (" + got.message + ")");
-    }
-    if (!framing_->feed(buffer, got.n, [&](const AclReply& r) {
-          if (!found) found = r;
-        })) {
-      onProtocolError();
-    }
-  }
   if (!found) {
-    onProtocolError();
     return makeError(dev + ": ACL '" + message + "': no reply within " + std::to_string(options_.timeout_ms) +
                      " ms (timeout)");
   }
@@ -240,7 +234,7 @@ Result<TableState> AclTable::readState() {
 Result<TableState> AclTable::waitSettled(unsigned axis_mask, const std::array<double, 3>& demand_deg, int timeout_ms,
                                          SettleCriteria criteria) {
   std::array<SettleCheck, 3> checks{SettleCheck(criteria), SettleCheck(criteria), SettleCheck(criteria)};
-  MonoNs deadline = monotonicNowNs() + static_cast<MonoNs>(timeout_ms) * 1'000'000;
+  MonoNs deadline = clock().nowNs() + static_cast<MonoNs>(timeout_ms) * 1'000'000;
   for (;;) {
     auto s = readState();
     if (!s) return s;
@@ -251,12 +245,23 @@ Result<TableState> AclTable::waitSettled(unsigned axis_mask, const std::array<do
                              s->profile_complete[i]) && all;
     }
     if (all) return s;
-    if (monotonicNowNs() > deadline) {
+    if (clock().nowNs() > deadline) {
       return makeError(source() + ": ACL: not settled within " + std::to_string(timeout_ms) + " ms");
     }
     struct timespec ts{0, 10'000'000};  // poll at 100 Hz: well under the 0.3 s hold time
     nanosleep(&ts, nullptr);
   }
+}
+
+Result<std::unique_ptr<RotaryTable>> openAclTable(std::unique_ptr<serial::ByteTransport> link,
+                                                  const DriverSettings& settings) {
+  auto framing = makeAclFraming(settings.reply_framing);
+  if (!framing) return makeError(link->name() + ": ACL reply framing '" + settings.reply_framing + "': line or prefixed");
+  AclOptions options;
+  if (settings.timeout_ms) options.timeout_ms = *settings.timeout_ms;
+  if (settings.stale_after_ns) options.stale_after_ns = *settings.stale_after_ns;
+  const Clock& clock = settings.clock ? *settings.clock : MonotonicClock::instance();
+  return std::unique_ptr<RotaryTable>(std::make_unique<AclTable>(std::move(link), std::move(framing), options, clock));
 }
 
 }  // namespace tsattitude::devices

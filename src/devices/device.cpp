@@ -61,4 +61,28 @@ void DeviceBase::onDeviceError(int code, std::string name) {
 
 void DeviceBase::onProtocolError() { ++error_count_; }
 
+DeviceBase::RequestOutcome DeviceBase::request(serial::ByteTransport& link, const std::string& bytes, int timeout_ms,
+                                               const ReplyFeed& feed) {
+  if (!link.writeAll(bytes, timeout_ms).ok()) {
+    onDisconnected(link.name() + ": write failed");
+    return {RequestStatus::kNotConnected, "write failed"};
+  }
+  if (!feed) return {RequestStatus::kReply, {}};
+  const MonoNs deadline = clock_.nowNs() + static_cast<MonoNs>(timeout_ms) * 1'000'000;
+  std::uint8_t buffer[512];
+  for (;;) {
+    const MonoNs left_ms = (deadline - clock_.nowNs()) / 1'000'000;
+    if (left_ms <= 0) break;
+    serial::ReadOutcome got = link.read(buffer, sizeof buffer, static_cast<int>(left_ms));
+    if (got.status == serial::IoStatus::kTimeout) break;
+    if (got.status != serial::IoStatus::kOk) {
+      onDisconnected(got.message);
+      return {RequestStatus::kNotConnected, got.message};
+    }
+    if (feed(buffer, got.n)) return {RequestStatus::kReply, {}};
+  }
+  onProtocolError();
+  return {RequestStatus::kTimeout, {}};
+}
+
 }  // namespace tsattitude::devices

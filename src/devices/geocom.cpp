@@ -1,8 +1,21 @@
 #include "tsattitude/devices/geocom.h"
 
 #include <cstdint>
+#include <cstdio>
+
+#include "tsattitude/devices/registry.h"
 
 namespace tsattitude::devices {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+std::string formatG(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+}  // namespace
 
 const char* toString(LockStatus status) {
   switch (status) {
@@ -36,60 +49,49 @@ bool GeoComTotalStation::connect() {
   return true;
 }
 
-Result<GeoComReply> GeoComTotalStation::exchange(int rpc, const std::string& request, int trid, int timeout_ms) {
-  if (!transport_->writeAll(request, timeout_ms).ok()) {
-    onDisconnected(transport_->name() + ": write failed");
-    return makeError(transport_->name() + ": GeoCOM RPC " + std::to_string(rpc) + ": not connected (write failed)");
-  }
-  MonoNs deadline = monotonicNowNs() + static_cast<MonoNs>(timeout_ms) * 1'000'000;
-  std::uint8_t buffer[256];
-  std::optional<Result<GeoComReply>> found;
-  while (!found) {
-    MonoNs left_ms = (deadline - monotonicNowNs()) / 1'000'000;
-    if (left_ms <= 0) break;
-    serial::ReadOutcome got = transport_->read(buffer, sizeof buffer, static_cast<int>(left_ms));
-    if (got.status == serial::IoStatus::kTimeout) break;
-    if (got.status != serial::IoStatus::kOk) {
-      onDisconnected(got.message);
-      return makeError(transport_->name() + ": GeoCOM RPC " + std::to_string(rpc) + ": not connected (" +
-                       got.message + ")");
-    }
-    splitter_.feed(buffer, got.n, [&](const serial::LineSplitter::Event& ev) {
-      if (found) return;  // one reply per request; anything after it is stale next time
-      if (ev.kind == serial::LineSplitter::Event::kOverlong) {
-        onProtocolError();
-        return;
-      }
-      GeoComParse parsed = parseGeoComLine(ev.line);
-      if (parsed.status == GeoComParseStatus::kNotGeoCom || !parsed.message.is_reply) {
-        if (parsed.status != GeoComParseStatus::kNotGeoCom || !ev.line.empty()) onProtocolError();
-        return;
-      }
-      if (parsed.status == GeoComParseStatus::kBadChecksum) {
-        onProtocolError();
-        found = Result<GeoComReply>(makeError(transport_->name() + ": GeoCOM RPC " + std::to_string(rpc) + ": " +
-                                              describeGeoComCode(3102) + ": " + parsed.error));
-        last_error_ = {3102, 0};
-        return;
-      }
-      if (parsed.status != GeoComParseStatus::kOk) {
-        onProtocolError();
-        return;
-      }
-      if (options_.transaction_ids && parsed.message.trid != trid) return;  // late reply to an earlier request
-      auto reply = decodeGeoComReply(parsed.message);
-      if (!reply) {
-        onProtocolError();
-        return;
-      }
-      found = std::move(reply);
-    });
-  }
-  if (!found) {
+void GeoComTotalStation::onReplyLine(const serial::LineSplitter::Event& ev, int rpc, int trid,
+                                     std::optional<Result<GeoComReply>>* found) {
+  if (*found) return;  // one reply per request; anything after it is stale next time
+  if (ev.kind == serial::LineSplitter::Event::kOverlong) {
     onProtocolError();
+    return;
+  }
+  GeoComParse parsed = parseGeoComLine(ev.line);
+  if (parsed.status == GeoComParseStatus::kNotGeoCom || !parsed.message.is_reply) {
+    if (parsed.status != GeoComParseStatus::kNotGeoCom || !ev.line.empty()) onProtocolError();
+    return;
+  }
+  if (parsed.status == GeoComParseStatus::kBadChecksum) {
+    onProtocolError();
+    *found = Result<GeoComReply>(makeError(transport_->name() + ": GeoCOM RPC " + std::to_string(rpc) + ": " +
+                                           describeGeoComCode(3102) + ": " + parsed.error));
+    last_error_ = {3102, 0};
+    return;
+  }
+  if (parsed.status != GeoComParseStatus::kOk) {
+    onProtocolError();
+    return;
+  }
+  if (options_.transaction_ids && parsed.message.trid != trid) return;  // late reply to an earlier request
+  auto reply = decodeGeoComReply(parsed.message);
+  if (!reply) {
+    onProtocolError();
+    return;
+  }
+  *found = std::move(reply);
+}
+
+Result<GeoComReply> GeoComTotalStation::exchange(int rpc, const std::string& request_text, int trid, int timeout_ms) {
+  std::optional<Result<GeoComReply>> found;
+  const RequestOutcome outcome = request(*transport_, request_text, timeout_ms, [&](const std::uint8_t* b, size_t n) {
+    splitter_.feed(b, n, [&](const serial::LineSplitter::Event& ev) { onReplyLine(ev, rpc, trid, &found); });
+    return found.has_value();
+  });
+  const std::string what = transport_->name() + ": GeoCOM RPC " + std::to_string(rpc) + ": ";
+  if (outcome.status == RequestStatus::kNotConnected) return makeError(what + "not connected (" + outcome.detail + ")");
+  if (!found) {
     last_error_ = {3077, 0};
-    return makeError(transport_->name() + ": GeoCOM RPC " + std::to_string(rpc) + ": " + describeGeoComCode(3077) +
-                     " (no reply within " + std::to_string(timeout_ms) + " ms)");
+    return makeError(what + describeGeoComCode(3077) + " (no reply within " + std::to_string(timeout_ms) + " ms)");
   }
   return std::move(*found);
 }
@@ -196,9 +198,29 @@ Result<StationSample> GeoComTotalStation::angleSample(int rpc, const GeoComReply
     s.slope_distance_m = *d;
     s.distance_valid = geocomCarriesDistance(reply.rc) && *d > 0;
   }
+  if (const std::string bad = implausible(s, with_distance); !bad.empty()) {
+    onOutOfRange(t, bad);
+    return makeError(source() + ": GeoCOM RPC " + std::to_string(rpc) + ": out of range: " + bad);
+  }
   onGoodSample(t);
   s.meta = meta(t);
   return s;
+}
+
+std::string GeoComTotalStation::implausible(const StationSample& s, bool with_distance) const {
+  const bool v_ok = s.v_rad >= 0 && (tracking_ ? s.v_rad <= kPi : s.v_rad < 2 * kPi);
+  if (!(s.hz_rad >= 0 && s.hz_rad < 2 * kPi) || !v_ok) {
+    return "angles outside their range: Hz " + formatG(s.hz_rad) + " rad, V " + formatG(s.v_rad) + " rad" +
+           (tracking_ ? " (tracking: face 1)" : "");
+  }
+  // A distance the instrument says is good (return code 0) must be positive; any distance it carries must be one
+  // an EDM can give.
+  if (with_distance && (s.distance_valid || s.return_code == 0) &&
+      !(s.slope_distance_m >= kMinSlopeDistanceM && s.slope_distance_m <= kMaxSlopeDistanceM)) {
+    return "slope distance " + formatG(s.slope_distance_m) + " m outside [" + formatG(kMinSlopeDistanceM) + ", " +
+           formatG(kMaxSlopeDistanceM) + "] m";
+  }
+  return {};
 }
 
 Result<StationSample> GeoComTotalStation::measureAngles() {
@@ -234,6 +256,7 @@ Status GeoComTotalStation::fineAdjust(double range_hz_rad, double range_v_rad) {
 }
 
 Status GeoComTotalStation::makePositioning(double hz_rad, double v_rad) {
+  tracking_ = false;  // the telescope turns away from the tracked prism, perhaps to face 2
   auto r = call(9027, encodeGeoComDouble(hz_rad) + "," + encodeGeoComDouble(v_rad) + ",0,0,0",
                 options_.positioning_timeout_ms);
   if (!r) return r.error();
@@ -282,12 +305,27 @@ Status GeoComTotalStation::startTracking() {
   if (auto s = fineAdjust(options_.fine_adjust_range_rad, options_.fine_adjust_range_rad); !s) return s;
   if (auto s = lockIn(); !s) return s;
   if (auto s = setEdmMode(options_.tracking_edm_mode); !s) return s;
-  return doMeasure(1, options_.incline_mode);  // TMC_DEF_DIST
+  Status started = doMeasure(1, options_.incline_mode);  // TMC_DEF_DIST
+  tracking_ = started.ok();
+  return started;
 }
 
 Status GeoComTotalStation::stopTracking() {
+  tracking_ = false;
   if (auto s = doMeasure(0, options_.incline_mode); !s) return s;  // TMC_STOP
   return setUserLockState(false);
+}
+
+Result<std::unique_ptr<TotalStation>> openGeoComStation(std::unique_ptr<serial::ByteTransport> link,
+                                                        const DriverSettings& settings) {
+  GeoComOptions options;
+  options.crc = settings.crc;
+  if (settings.timeout_ms) options.timeout_ms = *settings.timeout_ms;
+  if (settings.retries) options.retries = *settings.retries;
+  if (settings.wait_time_ms) options.wait_time_ms = *settings.wait_time_ms;
+  if (settings.stale_after_ns) options.stale_after_ns = *settings.stale_after_ns;
+  const Clock& clock = settings.clock ? *settings.clock : MonotonicClock::instance();
+  return std::unique_ptr<TotalStation>(std::make_unique<GeoComTotalStation>(std::move(link), options, clock));
 }
 
 }  // namespace tsattitude::devices

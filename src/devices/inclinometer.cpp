@@ -3,6 +3,9 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <string>
+
+#include "tsattitude/devices/registry.h"
 
 namespace tsattitude::devices {
 
@@ -45,79 +48,81 @@ bool SerialInclinometer::connect() {
   return true;
 }
 
+std::string SerialInclinometer::pollRequest() const {
+  switch (options_.protocol) {
+    case InclinometerProtocol::kBcd68: return bcd68ReadRequest(options_.bcd68_address);
+    case InclinometerProtocol::kNivel: return nivelRequest(options_.nivel_addresses, "G A");
+    default: return jewellPollCommand(options_.jewell_target);
+  }
+}
+
+void SerialInclinometer::feedNivel(const std::uint8_t* data, std::size_t n, PollReply* found) {
+  nivel_.feed(data, n, [&](const std::uint8_t* b, std::size_t size) {
+    if (*found) return;
+    NivelParse p = parseNivelBlock(b, size);
+    if (p.status == NivelStatus::kOk && p.has_reading) {
+      *found = Result<InclinometerReading>(p.reading);
+    } else if (p.status == NivelStatus::kOk && p.text.find(" F") != std::string::npos) {
+      onDeviceError(0, "NIVEL: outside the working range (F)");
+      *found = Result<InclinometerReading>(
+          makeError(transport_->name() + ": NIVEL says 'F' (outside its working range)"));
+    } else {
+      onProtocolError();
+    }
+  });
+}
+
+void SerialInclinometer::feedBcd68(const std::uint8_t* data, std::size_t n, PollReply* found) {
+  frames_.feed(data, n, [&](const std::uint8_t* f, std::size_t size) {
+    if (*found) return true;
+    Bcd68Parse p = parseBcd68Frame(f, size);
+    if (p.status == Bcd68Status::kOk) {
+      *found = Result<InclinometerReading>(p.reading);
+      return true;
+    }
+    if (p.status == Bcd68Status::kOtherCommand) return true;
+    onProtocolError();
+    return false;  // resync one byte on
+  });
+}
+
+void SerialInclinometer::feedJewell(const std::uint8_t* data, std::size_t n, PollReply* found) {
+  lines_.feed(data, n, [&](const serial::LineSplitter::Event& e) {
+    if (*found) return;
+    if (e.kind == serial::LineSplitter::Event::kOverlong) {
+      onProtocolError();
+      return;
+    }
+    JewellParse p = parseJewellLine(e.line, options_.xdr_order);
+    switch (p.kind) {
+      case JewellLineKind::kReading: *found = Result<InclinometerReading>(p.reading); break;
+      case JewellLineKind::kDeviceError:
+        onDeviceError(0, p.error);
+        *found = Result<InclinometerReading>(makeError(transport_->name() + ": inclinometer says '" + p.error + "'"));
+        break;
+      case JewellLineKind::kNotForUs: break;  // an echo of our command, or noise
+      default: onProtocolError(); break;
+    }
+  });
+}
+
 Result<InclinometerReading> SerialInclinometer::poll() {
   const std::string& dev = transport_->name();
   for (int attempt = 0; attempt <= options_.retries; ++attempt) {
     if (!connect()) return makeError(dev + ": not connected (" + health().detail + ")");
     transport_->discardInput();
-    std::string request = options_.protocol == InclinometerProtocol::kBcd68
-                              ? bcd68ReadRequest(options_.bcd68_address)
-                          : options_.protocol == InclinometerProtocol::kNivel
-                              ? nivelRequest(options_.nivel_addresses, "G A")
-                              : jewellPollCommand(options_.jewell_target);
-    if (!transport_->writeAll(request, options_.timeout_ms).ok()) {
-      onDisconnected(dev + ": write failed");
-      return makeError(dev + ": not connected (write failed)");
-    }
-    MonoNs deadline = monotonicNowNs() + static_cast<MonoNs>(options_.timeout_ms) * 1'000'000;
-    std::optional<Result<InclinometerReading>> found;
-    std::uint8_t buffer[128];
-    while (!found) {
-      MonoNs left_ms = (deadline - monotonicNowNs()) / 1'000'000;
-      if (left_ms <= 0) break;
-      serial::ReadOutcome got = transport_->read(buffer, sizeof buffer, static_cast<int>(left_ms));
-      if (got.status == serial::IoStatus::kTimeout) break;
-      if (got.status != serial::IoStatus::kOk) {
-        onDisconnected(got.message);
-        return makeError(dev + ": not connected (" + got.message + ")");
-      }
-      if (options_.protocol == InclinometerProtocol::kNivel) {
-        nivel_.feed(buffer, got.n, [&](const std::uint8_t* b, std::size_t n) {
-          if (found) return;
-          NivelParse p = parseNivelBlock(b, n);
-          if (p.status == NivelStatus::kOk && p.has_reading) {
-            found = Result<InclinometerReading>(p.reading);
-          } else if (p.status == NivelStatus::kOk && p.text.find(" F") != std::string::npos) {
-            onDeviceError(0, "NIVEL: outside the working range (F)");
-            found = Result<InclinometerReading>(makeError(dev + ": NIVEL says 'F' (outside its working range)"));
-          } else {
-            onProtocolError();
+    PollReply found;
+    const RequestOutcome outcome =
+        request(*transport_, pollRequest(), options_.timeout_ms, [&](const std::uint8_t* data, std::size_t n) {
+          switch (options_.protocol) {
+            case InclinometerProtocol::kNivel: feedNivel(data, n, &found); break;
+            case InclinometerProtocol::kBcd68: feedBcd68(data, n, &found); break;
+            default: feedJewell(data, n, &found); break;
           }
+          return found.has_value();
         });
-      } else if (options_.protocol == InclinometerProtocol::kBcd68) {
-        frames_.feed(buffer, got.n, [&](const std::uint8_t* f, std::size_t n) {
-          if (found) return true;
-          Bcd68Parse p = parseBcd68Frame(f, n);
-          if (p.status == Bcd68Status::kOk) {
-            found = Result<InclinometerReading>(p.reading);
-            return true;
-          }
-          if (p.status == Bcd68Status::kOtherCommand) return true;
-          onProtocolError();
-          return false;  // resync one byte on
-        });
-      } else {
-        lines_.feed(buffer, got.n, [&](const serial::LineSplitter::Event& e) {
-          if (found) return;
-          if (e.kind == serial::LineSplitter::Event::kOverlong) {
-            onProtocolError();
-            return;
-          }
-          JewellParse p = parseJewellLine(e.line, options_.xdr_order);
-          switch (p.kind) {
-            case JewellLineKind::kReading: found = Result<InclinometerReading>(p.reading); break;
-            case JewellLineKind::kDeviceError:
-              onDeviceError(0, p.error);
-              found = Result<InclinometerReading>(makeError(dev + ": inclinometer says '" + p.error + "'"));
-              break;
-            case JewellLineKind::kNotForUs: break;  // an echo of our command, or noise
-            default: onProtocolError(); break;
-          }
-        });
-      }
-    }
+    if (outcome.status == RequestStatus::kNotConnected) return makeError(dev + ": not connected (" + outcome.detail + ")");
     if (found) return std::move(*found);
-    onProtocolError();
   }
   return makeError(dev + ": " + toString(options_.protocol) + " inclinometer: no reply within " +
                    std::to_string(options_.timeout_ms) + " ms (timeout)");
@@ -161,6 +166,24 @@ Result<std::string> SerialInclinometer::identify() {
     return std::string(buf);  // the frame has no identity command in B §2.2
   }
   return "Jewell-style ASCII inclinometer, serial " + (r->serial.empty() ? std::string("unknown") : r->serial);
+}
+
+Result<std::unique_ptr<Inclinometer>> openSerialInclinometer(InclinometerProtocol protocol,
+                                                             std::unique_ptr<serial::ByteTransport> link,
+                                                             const DriverSettings& settings) {
+  InclinometerOptions options;
+  options.protocol = protocol;
+  if (settings.xdr_order == "x-first") {
+    options.xdr_order = XdrOrder::kXFirst;
+  } else if (settings.xdr_order != "y-first") {
+    return makeError(link->name() + ": xdr order '" + settings.xdr_order + "': y-first or x-first");
+  }
+  if (settings.timeout_ms) options.timeout_ms = *settings.timeout_ms;
+  if (settings.retries) options.retries = *settings.retries;
+  if (settings.rated_range_rad) options.rated_range_rad = *settings.rated_range_rad;
+  if (settings.stale_after_ns) options.stale_after_ns = *settings.stale_after_ns;
+  const Clock& clock = settings.clock ? *settings.clock : MonotonicClock::instance();
+  return std::unique_ptr<Inclinometer>(std::make_unique<SerialInclinometer>(std::move(link), options, clock));
 }
 
 }  // namespace tsattitude::devices

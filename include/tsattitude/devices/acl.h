@@ -126,4 +126,9 @@ class AclTable final : public RotaryTable {
   AclOptions options_;
 };
 
+struct DriverSettings;
+// The registry's factory for "acl" (devices/registry.h); settings.reply_framing picks the framing.
+Result<std::unique_ptr<RotaryTable>> openAclTable(std::unique_ptr<serial::ByteTransport> link,
+                                                  const DriverSettings& settings);
+
 }  // namespace tsattitude::devices

@@ -5,13 +5,19 @@
 // Health, in order of precedence: kNotConnected (the transport is closed or cannot be opened), kDeviceError (the
 // device's last answer was an error code; the code and its name are kept), kOutOfRange (the last reading was
 // outside the instrument's rated range), kNoData (connected but no good sample within stale_after), kGood.
+// The request loop every polled driver shares is here too (request()): write, then read until the driver's parser
+// has its reply or the timeout passes on the driver's clock; a hang-up or a failed write marks the device not
+// connected, a timeout counts one protocol error. The parsers (what a reply is) stay in the drivers.
 // Lifetime: a DeviceBase lives as long as its driver. Threading: one thread at a time (the driver's).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "tsattitude/base/clock.h"
+#include "tsattitude/serial/transport.h"
 
 namespace tsattitude::devices {
 
@@ -49,6 +55,18 @@ class DeviceBase {
   void onDeviceError(int code, std::string name);  // counts an error
   void onProtocolError();                          // a timeout or a bad frame: counts, health follows staleness
   SampleMeta meta(MonoNs t_ns) const { return SampleMeta{t_ns, source_, error_count_}; }
+
+  enum class RequestStatus { kReply, kTimeout, kNotConnected };
+  struct RequestOutcome {
+    RequestStatus status = RequestStatus::kTimeout;
+    std::string detail;  // kNotConnected: "write failed" or the transport's message (it names the device)
+  };
+  // Receives the bytes as they arrive; returns true once the reply is complete (later bytes of the same read are
+  // the driver's to keep or drop).
+  using ReplyFeed = std::function<bool(const std::uint8_t* data, std::size_t n)>;
+  // Writes `bytes` (all of them within timeout_ms), then feeds what arrives to `feed` until it returns true or
+  // timeout_ms has passed on clock() since the write. An empty feed awaits nothing (kReply after the write).
+  RequestOutcome request(serial::ByteTransport& link, const std::string& bytes, int timeout_ms, const ReplyFeed& feed);
 
  private:
   std::string source_;

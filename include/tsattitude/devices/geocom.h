@@ -5,6 +5,11 @@
 // most `retries` times, then fails with GRC_COM_TIMEDOUT. The device's own codes (RC_COM and RC) come back named
 // (describeGeoComCode). A hang-up closes the transport; the next call reopens it with backoff, sends the leading
 // LF that clears the instrument's receive buffer, and carries on.
+// Plausibility is decided here, not by the callers: a reply the instrument cannot have given (Hz outside [0, 2π),
+// V outside [0, 2π), and, while tracking (startTracking … stopTracking or makePositioning), V outside [0, π]: the
+// sensor's prism is tracked in face 1; a slope distance outside [kMinSlopeDistanceM, kMaxSlopeDistanceM] when the
+// instrument says it carries one) is never returned as a sample: the health becomes kOutOfRange with the value and
+// the call fails naming it.
 // Threading: one thread at a time. Units: radians, metres, milliseconds.
 #pragma once
 
@@ -18,6 +23,13 @@
 #include "tsattitude/serial/transport.h"
 
 namespace tsattitude::devices {
+
+// 10 km: beyond any total station's range on a prism (a TS15 measures to 3.5 km on one); a reading beyond is a
+// corrupt frame.
+inline constexpr double kMaxSlopeDistanceM = 10000.0;
+// 0.5 m: below every total station's shortest EDM distance on a prism (1.5 m for a TS15); a shorter one is a
+// zero or corrupt reading.
+inline constexpr double kMinSlopeDistanceM = 0.5;
 
 struct GeoComOptions {
   bool crc = false;          // newer firmware only (B §1.2)
@@ -52,14 +64,19 @@ class GeoComTotalStation final : public TotalStation {
   Status startTracking() override;
   Status stopTracking() override;
   Result<LockStatus> lockStatus() override;
+  // AUT_FineAdjust.
+  Status fineAdjust(double range_hz_rad, double range_v_rad) override;
+  // AUT_MakePositioning: turns the telescope to (Hz, V) in the instrument's own readings; V > π is face 2.
+  // PosMode AUT_NORMAL, ATRMode AUT_POSITION (no search: fineAdjust() aims at the prism afterwards).
+  Status makePositioning(double hz_rad, double v_rad) override;
+  Status setAtr(bool on) override { return setUserAtrState(on); }
+  Status startDistance() override { return doMeasure(1, options_.incline_mode); }  // TMC_DEF_DIST
+  Status clearDistance() override { return doMeasure(3, options_.incline_mode); }  // TMC_CLEAR
+  bool lastErrorWasNoTarget() const override { return geocomIsNoTarget(last_error_.rc); }
 
   Status nullProc();
   Status setUserLockState(bool on);
   Status setUserAtrState(bool on);
-  Status fineAdjust(double range_hz_rad, double range_v_rad);
-  // AUT_MakePositioning: turns the telescope to (Hz, V) in the instrument's own readings; V > π is face 2.
-  // PosMode AUT_NORMAL, ATRMode AUT_POSITION (no search: fineAdjust() aims at the prism afterwards).
-  Status makePositioning(double hz_rad, double v_rad);
   Status lockIn();
   Status setEdmMode(int mode);
   Result<int> edmMode();
@@ -72,8 +89,12 @@ class GeoComTotalStation final : public TotalStation {
   serial::ByteTransport& transport() { return *transport_; }
 
  private:
-  Result<GeoComReply> exchange(int rpc, const std::string& request, int trid, int timeout_ms);
+  Result<GeoComReply> exchange(int rpc, const std::string& request_text, int trid, int timeout_ms);
+  void onReplyLine(const serial::LineSplitter::Event& ev, int rpc, int trid,
+                   std::optional<Result<GeoComReply>>* found);
   Result<StationSample> angleSample(int rpc, const GeoComReply& reply, bool with_distance);
+  // Empty when plausible, else what is wrong (with the values).
+  std::string implausible(const StationSample& s, bool with_distance) const;
   bool connect();
 
   std::unique_ptr<serial::ByteTransport> transport_;
@@ -81,6 +102,12 @@ class GeoComTotalStation final : public TotalStation {
   serial::LineSplitter splitter_{1024};
   int next_trid_ = 1;
   GeoComError last_error_;
+  bool tracking_ = false;  // between a successful startTracking and stopTracking/makePositioning
 };
+
+struct DriverSettings;
+// The registry's factory for "geocom" (devices/registry.h).
+Result<std::unique_ptr<TotalStation>> openGeoComStation(std::unique_ptr<serial::ByteTransport> link,
+                                                        const DriverSettings& settings);
 
 }  // namespace tsattitude::devices

@@ -7,6 +7,8 @@
 #pragma once
 
 #include <memory>
+#include <optional>
+#include <string>
 
 #include "tsattitude/devices/inclinometer_codecs.h"
 #include "tsattitude/devices/interfaces.h"
@@ -40,7 +42,12 @@ class SerialInclinometer final : public Inclinometer {
   Result<InclinationSample> read() override;
 
  private:
+  using PollReply = std::optional<Result<InclinometerReading>>;
   Result<InclinometerReading> poll();
+  std::string pollRequest() const;
+  void feedNivel(const std::uint8_t* data, std::size_t n, PollReply* found);
+  void feedBcd68(const std::uint8_t* data, std::size_t n, PollReply* found);
+  void feedJewell(const std::uint8_t* data, std::size_t n, PollReply* found);
   bool connect();
   std::unique_ptr<serial::ByteTransport> transport_;
   InclinometerOptions options_;
@@ -49,5 +56,11 @@ class SerialInclinometer final : public Inclinometer {
   NivelSplitter nivel_{128};
   std::string last_serial_;
 };
+
+struct DriverSettings;
+// The registry's factories for "jewell-ascii", "bcd68" and "nivel" (devices/registry.h).
+Result<std::unique_ptr<Inclinometer>> openSerialInclinometer(InclinometerProtocol protocol,
+                                                             std::unique_ptr<serial::ByteTransport> link,
+                                                             const DriverSettings& settings);
 
 }  // namespace tsattitude::devices

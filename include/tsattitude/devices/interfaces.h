@@ -45,6 +45,18 @@ class TotalStation : public DeviceBase {
   virtual Status startTracking() = 0;
   virtual Status stopTracking() = 0;
   virtual Result<LockStatus> lockStatus() = 0;
+
+  // Set-up and reference checks (docs/daemon.md): aiming the telescope at a known prism.
+  // Turns the telescope to (Hz, V) in the instrument's own readings; V > π is face 2.
+  virtual Status makePositioning(double hz_rad, double v_rad) = 0;
+  // Aims at the prism within ±range (ATR); on failure lastErrorWasNoTarget() says whether no prism was found.
+  virtual Status fineAdjust(double range_hz_rad, double range_v_rad) = 0;
+  virtual Status setAtr(bool on) = 0;
+  // Starts one distance measurement (the next measure() carries it); clearDistance() forgets it.
+  virtual Status startDistance() = 0;
+  virtual Status clearDistance() = 0;
+  // Whether the last failed call failed because no prism was in the search range.
+  virtual bool lastErrorWasNoTarget() const = 0;
 };
 
 struct InclinationSample {
