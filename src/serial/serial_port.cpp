@@ -186,30 +186,10 @@ ReadOutcome SerialPort::read(std::uint8_t* buffer, std::size_t n, int timeout_ms
 
 Status SerialPort::writeAll(const std::uint8_t* data, std::size_t n, int timeout_ms) {
   if (!fd_.valid()) return makeError(path_ + ": not open");
-  MonoNs deadline = monotonicNowNs() + static_cast<MonoNs>(timeout_ms) * 1'000'000;
-  std::size_t done = 0;
-  while (done < n) {
-    ssize_t put = ::write(fd_.get(), data + done, n - done);
-    if (put > 0) {
-      done += static_cast<std::size_t>(put);
-      continue;
-    }
-    if (put < 0 && errno != EAGAIN && errno != EINTR) {
-      int err = errno;
-      close();
-      return makeError(path_ + ": write: " + errnoText(err));
-    }
-    MonoNs left_ns = deadline - monotonicNowNs();
-    if (left_ns <= 0) return makeError(path_ + ": write timed out after " + std::to_string(done) + " of " +
-                                       std::to_string(n) + " bytes");
-    pollfd p{fd_.get(), POLLOUT, 0};
-    int rc = ::poll(&p, 1, static_cast<int>((left_ns + 999'999) / 1'000'000));
-    if (rc > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL))) {
-      close();
-      return makeError(path_ + ": hang-up while writing");
-    }
-  }
-  return {};
+  WriteOutcome out = writeAllWithin(fd_.get(), data, n, timeout_ms, false, path_);
+  if (out.status == IoStatus::kOk) return {};
+  if (out.status != IoStatus::kTimeout) close();
+  return makeError(out.message);
 }
 
 void SerialPort::discardInput() {

@@ -84,22 +84,10 @@ ReadOutcome TcpClient::read(std::uint8_t* buffer, std::size_t n, int timeout_ms)
 
 Status TcpClient::writeAll(const std::uint8_t* data, std::size_t n, int timeout_ms) {
   if (!fd_.valid()) return makeError(name_ + ": not connected");
-  std::size_t done = 0;
-  while (done < n) {
-    ssize_t put = ::send(fd_.get(), data + done, n - done, MSG_NOSIGNAL);
-    if (put > 0) {
-      done += static_cast<std::size_t>(put);
-      continue;
-    }
-    if (put < 0 && errno != EAGAIN && errno != EINTR) {
-      int err = errno;
-      close();
-      return makeError(name_ + ": send: " + std::strerror(err));
-    }
-    pollfd p{fd_.get(), POLLOUT, 0};
-    if (::poll(&p, 1, timeout_ms) <= 0) return makeError(name_ + ": send timed out");
-  }
-  return {};
+  WriteOutcome out = writeAllWithin(fd_.get(), data, n, timeout_ms, true, name_);
+  if (out.status == IoStatus::kOk) return {};
+  if (out.status != IoStatus::kTimeout) close();
+  return makeError(out.message);
 }
 
 void TcpClient::discardInput() {

@@ -35,6 +35,19 @@ struct Backoff {
   int max_ms = 1000;
 };
 
+// What writeAllWithin did. kHangup and kError: the descriptor is dead and the caller closes it.
+struct WriteOutcome {
+  IoStatus status = IoStatus::kOk;  // kOk: every byte written; kTimeout: the deadline passed first
+  std::size_t written = 0;
+  std::string message;  // names `name` and the failing call when status is not kOk
+};
+// The one writeAll of every transport: writes all n bytes to a non-blocking descriptor within one overall
+// deadline of timeout_ms from the call, however the peer's reads split the bytes (a peer that drains a little
+// at a time cannot stretch it), waiting for room by poll(2). `socket`: send(MSG_NOSIGNAL), so a closed peer is
+// an error, not SIGPIPE; otherwise write(2). `name` names the device in messages.
+WriteOutcome writeAllWithin(int fd, const std::uint8_t* data, std::size_t n, int timeout_ms, bool socket,
+                            const std::string& name);
+
 class ByteTransport {
  public:
   virtual ~ByteTransport() = default;
@@ -43,7 +56,7 @@ class ByteTransport {
   virtual bool isOpen() const = 0;
   // Reads up to n bytes, waiting at most timeout_ms for the first one.
   virtual ReadOutcome read(std::uint8_t* buffer, std::size_t n, int timeout_ms) = 0;
-  // Writes all of the bytes or fails (closing the transport on a hang-up).
+  // Writes all of the bytes within timeout_ms overall, or fails (closing the transport on a hang-up).
   virtual Status writeAll(const std::uint8_t* data, std::size_t n, int timeout_ms) = 0;
   // Drops whatever is unread in the input queue.
   virtual void discardInput() = 0;
