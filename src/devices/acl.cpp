@@ -258,10 +258,9 @@ Result<std::unique_ptr<RotaryTable>> openAclTable(std::unique_ptr<serial::ByteTr
   auto framing = makeAclFraming(settings.reply_framing);
   if (!framing) return makeError(link->name() + ": ACL reply framing '" + settings.reply_framing + "': line or prefixed");
   AclOptions options;
-  if (settings.timeout_ms) options.timeout_ms = *settings.timeout_ms;
-  if (settings.stale_after_ns) options.stale_after_ns = *settings.stale_after_ns;
-  const Clock& clock = settings.clock ? *settings.clock : MonotonicClock::instance();
-  return std::unique_ptr<RotaryTable>(std::make_unique<AclTable>(std::move(link), std::move(framing), options, clock));
+  applySharedSettings(settings, &options);
+  return std::unique_ptr<RotaryTable>(
+      std::make_unique<AclTable>(std::move(link), std::move(framing), options, clockOf(settings)));
 }
 
 }  // namespace tsattitude::devices

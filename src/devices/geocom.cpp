@@ -319,13 +319,12 @@ Status GeoComTotalStation::stopTracking() {
 Result<std::unique_ptr<TotalStation>> openGeoComStation(std::unique_ptr<serial::ByteTransport> link,
                                                         const DriverSettings& settings) {
   GeoComOptions options;
+  applySharedSettings(settings, &options);
   options.crc = settings.crc;
-  if (settings.timeout_ms) options.timeout_ms = *settings.timeout_ms;
-  if (settings.retries) options.retries = *settings.retries;
-  if (settings.wait_time_ms) options.wait_time_ms = *settings.wait_time_ms;
-  if (settings.stale_after_ns) options.stale_after_ns = *settings.stale_after_ns;
-  const Clock& clock = settings.clock ? *settings.clock : MonotonicClock::instance();
-  return std::unique_ptr<TotalStation>(std::make_unique<GeoComTotalStation>(std::move(link), options, clock));
+  options.retries = settings.retries.value_or(options.retries);
+  options.wait_time_ms = settings.wait_time_ms.value_or(options.wait_time_ms);
+  return std::unique_ptr<TotalStation>(
+      std::make_unique<GeoComTotalStation>(std::move(link), options, clockOf(settings)));
 }
 
 }  // namespace tsattitude::devices

@@ -178,12 +178,11 @@ Result<std::unique_ptr<Inclinometer>> openSerialInclinometer(InclinometerProtoco
   } else if (settings.xdr_order != "y-first") {
     return makeError(link->name() + ": xdr order '" + settings.xdr_order + "': y-first or x-first");
   }
-  if (settings.timeout_ms) options.timeout_ms = *settings.timeout_ms;
-  if (settings.retries) options.retries = *settings.retries;
-  if (settings.rated_range_rad) options.rated_range_rad = *settings.rated_range_rad;
-  if (settings.stale_after_ns) options.stale_after_ns = *settings.stale_after_ns;
-  const Clock& clock = settings.clock ? *settings.clock : MonotonicClock::instance();
-  return std::unique_ptr<Inclinometer>(std::make_unique<SerialInclinometer>(std::move(link), options, clock));
+  applySharedSettings(settings, &options);
+  options.retries = settings.retries.value_or(options.retries);
+  options.rated_range_rad = settings.rated_range_rad.value_or(options.rated_range_rad);
+  return std::unique_ptr<Inclinometer>(
+      std::make_unique<SerialInclinometer>(std::move(link), std::move(options), clockOf(settings)));
 }
 
 }  // namespace tsattitude::devices

@@ -1,5 +1,7 @@
 #include "tsattitude/devices/registry.h"
 
+#include <iterator>
+
 #include "tsattitude/devices/acl.h"
 #include "tsattitude/devices/geocom.h"
 #include "tsattitude/devices/inclinometer.h"
@@ -60,12 +62,9 @@ Result<std::unique_ptr<Driver>> open(const Registration<Driver> (&table)[N], Dev
 }  // namespace
 
 const char* toString(DeviceKind kind) {
-  switch (kind) {
-    case DeviceKind::kTotalStation: return "total station";
-    case DeviceKind::kInclinometer: return "inclinometer";
-    case DeviceKind::kRotaryTable: return "rotary table";
-  }
-  return "?";
+  static constexpr const char* kNames[] = {"total station", "inclinometer", "rotary table"};  // DeviceKind's order
+  const auto i = static_cast<std::size_t>(kind);
+  return i < std::size(kNames) ? kNames[i] : "?";
 }
 
 Result<std::unique_ptr<serial::ByteTransport>> openLink(const std::string& port, int baud,

@@ -3,10 +3,10 @@
 // kMaxSlopeDistanceM] are out of range with the value named, never a sample; good readings clear it. Against
 // the GeoCOM simulator over a pty, with a world whose readings the test sets.
 #include <gtest/gtest.h>
-#include <stdlib.h>
 
 #include <mutex>
 
+#include "sim/devices/sim_test_util.h"
 #include "tsattitude/devices/geocom.h"
 #include "tsattitude/devices/registry.h"
 #include "tsattitude/sim/devices/geocom_sim.h"
@@ -36,9 +36,7 @@ class SetWorld final : public sim::InstrumentWorld {
 class GeoComPlausibility : public ::testing::Test {
  protected:
   void SetUp() override {
-    char tmpl[] = "/tmp/tsattitude-plausible-XXXXXX";
-    dir_ = mkdtemp(tmpl);
-    ASSERT_TRUE(simulator_.start(sim::Endpoint{sim::Endpoint::kPty, dir_ + "/ttyGeoCOM", 0}).ok());
+    ASSERT_TRUE(simulator_.start(sim::Endpoint{sim::Endpoint::kPty, dir_.path() + "/ttyGeoCOM", 0}).ok());
     auto link = openLink(simulator_.address(), 19200);
     ASSERT_TRUE(link.ok()) << link.message();
     auto ts = openTotalStation("geocom", std::move(*link));
@@ -48,7 +46,6 @@ class GeoComPlausibility : public ::testing::Test {
   void TearDown() override {
     ts_.reset();
     simulator_.stop();
-    (void)!system(("rm -rf '" + dir_ + "'").c_str());
   }
   // The call fails naming `what`, and the health is out of range with it.
   void expectOutOfRange(const Result<StationSample>& r, const std::string& what) {
@@ -58,7 +55,7 @@ class GeoComPlausibility : public ::testing::Test {
     EXPECT_EQ(ts_->health().state, HealthState::kOutOfRange);
     EXPECT_NE(ts_->health().detail.find(what), std::string::npos) << ts_->health().detail;
   }
-  std::string dir_;
+  testing::TempDir dir_;
   SetWorld world_;
   sim::TableMotion table_;
   sim::GeoComSimulator simulator_{sim::GeoComSimConfig{}, world_, table_};

@@ -5,13 +5,12 @@
 #include "tsattitude/devices/registry.h"
 
 #include <gtest/gtest.h>
-#include <stdlib.h>
-#include <unistd.h>
 
 #include <atomic>
 #include <map>
 #include <memory>
 
+#include "sim/devices/sim_test_util.h"
 #include "tsattitude/serial/serial_port.h"
 #include "tsattitude/serial/tcp_client.h"
 #include "tsattitude/sim/devices/geocom_sim.h"
@@ -22,19 +21,17 @@ namespace tsattitude::devices {
 namespace {
 
 using sim::Endpoint;
+using testing::TempDir;
 
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/tsattitude-registry-XXXXXX";
-    const char* d = mkdtemp(tmpl);
-    path_ = d ? d : "/tmp";
+// The inclinometer simulator on a pty in its own folder.
+struct InclinometerOnAPty {
+  explicit InclinometerOnAPty(sim::InclinometerSimConfig config = {}) : simulator(config, world, table) {
+    EXPECT_TRUE(simulator.start(Endpoint{Endpoint::kPty, dir.path() + "/ttyIncl", 0}).ok());
   }
-  ~TempDir() { (void)!system(("rm -rf '" + path_ + "'").c_str()); }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+  TempDir dir;
+  sim::DefaultWorld world;
+  sim::TableMotion table;
+  sim::InclinometerSimulator simulator;
 };
 
 // Every call moves it on by step_ns: a deadline measured on it passes at once, however fast the device answers.
@@ -140,13 +137,10 @@ TEST(Registry, EveryInclinometerProtocolOpensAndReadsItsSimulatorOverAPty) {
       {"nivel", sim::InclinometerSimProtocol::kNivel}};
   for (const auto& name : protocolNames(DeviceKind::kInclinometer)) {
     ASSERT_EQ(simulated.count(name), 1u) << name << ": a registered protocol without a simulator in this test";
-    TempDir dir;
-    sim::DefaultWorld world;
-    sim::TableMotion table;
     sim::InclinometerSimConfig config;
     config.protocol = simulated.at(name);
-    sim::InclinometerSimulator simulator(config, world, table);
-    ASSERT_TRUE(simulator.start(Endpoint{Endpoint::kPty, dir.path() + "/ttyIncl", 0}).ok());
+    InclinometerOnAPty bench(config);
+    auto& simulator = bench.simulator;
     auto link = openLink(simulator.address(), 9600);
     ASSERT_TRUE(link.ok()) << link.message();
     DriverSettings settings = quickReconnect();
@@ -192,11 +186,8 @@ TEST(Registry, AclOpensOverATcpHostPortLinkInBothFramings) {
 }
 
 TEST(Registry, SettingsReachTheDriverTimeoutAndTheClockItsDeadlinesRunOn) {
-  TempDir dir;
-  sim::DefaultWorld world;
-  sim::TableMotion table;
-  sim::InclinometerSimulator simulator(sim::InclinometerSimConfig{}, world, table);
-  ASSERT_TRUE(simulator.start(Endpoint{Endpoint::kPty, dir.path() + "/ttyIncl", 0}).ok());
+  InclinometerOnAPty bench;
+  auto& simulator = bench.simulator;
 
   // The timeout: a silent sensor fails after it, and the message says so.
   DriverSettings settings = quickReconnect();

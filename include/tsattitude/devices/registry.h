@@ -50,6 +50,17 @@ struct DriverSettings {
   std::string reply_framing = "line";     // "line" or "prefixed" (docs/devices.md B §6.1)
 };
 
+// For the driver files' factories: the settings every driver has (timeout, stale_after) onto its options, and the
+// clock to give it.
+template <typename Options>
+void applySharedSettings(const DriverSettings& settings, Options* options) {
+  if (settings.timeout_ms) options->timeout_ms = *settings.timeout_ms;
+  if (settings.stale_after_ns) options->stale_after_ns = *settings.stale_after_ns;
+}
+inline const Clock& clockOf(const DriverSettings& settings) {
+  return settings.clock ? *settings.clock : MonotonicClock::instance();
+}
+
 // The protocol names of one kind, in the registry's order (for configuration checks and --help).
 std::vector<std::string> protocolNames(DeviceKind kind);
 // "geocom" / "jewell-ascii, bcd68, nivel" / "acl".
