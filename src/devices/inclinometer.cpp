@@ -17,7 +17,7 @@ Result<InclinometerProtocol> parseInclinometerProtocol(const std::string& name) 
   if (name == "jewell-ascii") return InclinometerProtocol::kJewellAscii;
   if (name == "bcd68") return InclinometerProtocol::kBcd68;
   if (name == "nivel") return InclinometerProtocol::kNivel;
-  return makeError("unknown inclinometer protocol '" + name + "' (jewell-ascii, bcd68, nivel)");
+  return makeError("unknown inclinometer protocol '" + name + "' (" + protocolList(DeviceKind::kInclinometer) + ")");
 }
 
 const char* toString(InclinometerProtocol protocol) {
