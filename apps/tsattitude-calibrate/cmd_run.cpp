@@ -21,13 +21,9 @@
 #include "tsattitude/calib/plan.h"
 #include "tsattitude/calib/plan_duration.h"
 #include "tsattitude/camera/frame_source.h"
-#include "tsattitude/devices/acl.h"
-#include "tsattitude/devices/geocom.h"
-#include "tsattitude/devices/inclinometer.h"
+#include "tsattitude/devices/registry.h"
 #include "tsattitude/formats/bench_config.h"
 #include "tsattitude/formats/calibration.h"
-#include "tsattitude/serial/serial_port.h"
-#include "tsattitude/serial/tcp_client.h"
 
 namespace tsattitude::cli {
 namespace {
@@ -52,42 +48,33 @@ struct RunArgs {
   bool resume = false;
 };
 
-Result<std::unique_ptr<serial::ByteTransport>> openLink(const std::string& port, int baud) {
-  if (!port.empty() && port[0] != '/') {
-    auto hp = serial::parseHostPort(port);
-    if (!hp) return hp.error();
-    return std::unique_ptr<serial::ByteTransport>(std::make_unique<serial::TcpClient>(hp->host, hp->port));
-  }
-  serial::SerialSettings s;
-  s.baud = baud;
-  return std::unique_ptr<serial::ByteTransport>(std::make_unique<serial::SerialPort>(port, s));
-}
-
-// The instruments, named as the daemon's configuration names them; the camera started.
+// The instruments through the driver registry, as the daemon opens them; the camera started.
 struct Instruments {
-  std::unique_ptr<devices::GeoComTotalStation> station;
-  std::unique_ptr<devices::SerialInclinometer> inclinometer;
-  std::unique_ptr<devices::AclTable> table;
+  std::unique_ptr<devices::TotalStation> station;
+  std::unique_ptr<devices::Inclinometer> inclinometer;
+  std::unique_ptr<devices::RotaryTable> table;
   std::unique_ptr<camera::FrameSource> camera;
 };
 
 Result<Instruments> openInstruments(const formats::BenchConfig& c) {
   Instruments in;
-  auto ts_link = openLink(c.station_port, c.station_baud);
+  auto ts_link = devices::openLink(c.station_port, c.station_baud);
   if (!ts_link) return makeError("total station: " + ts_link.message());
-  in.station = std::make_unique<devices::GeoComTotalStation>(std::move(*ts_link), devices::GeoComOptions{});
-  auto inc_link = openLink(c.inclinometer_port, c.inclinometer_baud);
+  auto station = devices::openTotalStation("geocom", std::move(*ts_link));
+  if (!station) return makeError("total station: " + station.message());
+  in.station = std::move(*station);
+  auto inc_link = devices::openLink(c.inclinometer_port, c.inclinometer_baud);
   if (!inc_link) return makeError("inclinometer: " + inc_link.message());
-  devices::InclinometerOptions io;
-  auto proto = devices::parseInclinometerProtocol(c.inclinometer_protocol);
-  if (!proto) return proto.error();
-  io.protocol = *proto;
-  in.inclinometer = std::make_unique<devices::SerialInclinometer>(std::move(*inc_link), io);
-  auto table_link = openLink(c.table, 0);
+  auto inclinometer = devices::openInclinometer(c.inclinometer_protocol, std::move(*inc_link));
+  if (!inclinometer) return makeError(c.path + ": inclinometer.protocol: " + inclinometer.message());
+  in.inclinometer = std::move(*inclinometer);
+  auto table_link = devices::openLink(c.table, 0);
   if (!table_link) return makeError("table: " + table_link.message());
-  auto framing = devices::makeAclFraming(c.table_framing);
-  if (!framing) return makeError(c.path + ": table.framing: line or prefixed");
-  in.table = std::make_unique<devices::AclTable>(std::move(*table_link), std::move(framing));
+  devices::DriverSettings table_settings;
+  table_settings.reply_framing = c.table_framing;
+  auto table = devices::openRotaryTable("acl", std::move(*table_link), table_settings);
+  if (!table) return makeError(c.path + ": table.framing: " + table.message());
+  in.table = std::move(*table);
   auto cam = acquire::openStartedCamera(c.camera);
   if (!cam) return cam.error();
   in.camera = std::move(*cam);

@@ -131,7 +131,7 @@ FrameCentroids collectFrames(camera::FrameSource& camera, spot::SpotFinder& find
 }
 
 Acquisition::Acquisition(const AcquisitionSettings& settings, devices::TotalStation& station,
-                         devices::Inclinometer& inclinometer, devices::AclTable& table,
+                         devices::Inclinometer& inclinometer, devices::RotaryTable& table,
                          camera::FrameSource& camera)
     : settings_(settings), station_(station), inclinometer_(inclinometer), table_(table), camera_(camera) {
   spot::SpotFinderConfig sc;

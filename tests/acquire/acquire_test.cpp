@@ -80,6 +80,13 @@ class FakeStation final : public devices::TotalStation {
   Result<devices::LockStatus> lockStatus() override {
     return unlocked-- > 0 ? devices::LockStatus::kLockedOut : devices::LockStatus::kLockedIn;
   }
+  // Not used by the acquisition: it turns the station only through the lock (startTracking).
+  Status makePositioning(double, double) override { return makeError("fake station: not positioned"); }
+  Status fineAdjust(double, double) override { return makeError("fake station: no fine adjust"); }
+  Status setAtr(bool) override { return {}; }
+  Status startDistance() override { return {}; }
+  Status clearDistance() override { return {}; }
+  bool lastErrorWasNoTarget() const override { return false; }
 };
 
 TEST(AcquireSteps, StationReadingsAreTakenAgainUntilSteady) {

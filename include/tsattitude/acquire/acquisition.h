@@ -16,7 +16,7 @@
 #include "tsattitude/calib/journal.h"
 #include "tsattitude/calib/plan.h"
 #include "tsattitude/camera/frame_source.h"
-#include "tsattitude/devices/acl.h"
+#include "tsattitude/devices/interfaces.h"
 #include "tsattitude/devices/interfaces.h"
 #include "tsattitude/spot/spot_finder.h"
 
@@ -75,7 +75,7 @@ FrameCentroids collectFrames(camera::FrameSource& camera, spot::SpotFinder& find
 class Acquisition {
  public:
   Acquisition(const AcquisitionSettings& settings, devices::TotalStation& station,
-              devices::Inclinometer& inclinometer, devices::AclTable& table, camera::FrameSource& camera);
+              devices::Inclinometer& inclinometer, devices::RotaryTable& table, camera::FrameSource& camera);
 
   // Error: the run cannot go on (the table will not move). A failed pose is a row with flags "failed".
   Result<calib::JournalRow> take(const RunPose& pose);
@@ -89,7 +89,7 @@ class Acquisition {
   AcquisitionSettings settings_;
   devices::TotalStation& station_;
   devices::Inclinometer& inclinometer_;
-  devices::AclTable& table_;
+  devices::RotaryTable& table_;
   camera::FrameSource& camera_;
   std::unique_ptr<spot::SpotFinder> finder_;
   bool last_inclinometer_silent_ = false;

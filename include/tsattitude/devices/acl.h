@@ -76,26 +76,6 @@ Result<std::vector<double>> parseAclNumbers(std::string_view data);
 // "P", "Position", "R", "Rate", … → the mode's letter (uppercase), or 0 if unknown.
 char parseAclMode(std::string_view text);
 
-struct SettleCriteria {
-  double tolerance_deg = 0.0003;  // ≈ 1″: the table's own accuracy class (docs/math.md: table 1″ class)
-  double max_rate_deg_s = 0.01;   // the IEAv code's "stopped" threshold
-  MonoNs hold_ns = 300'000'000;   // servo ringing after a profile dies out well within 0.3 s
-};
-
-class SettleCheck {
- public:
-  explicit SettleCheck(SettleCriteria criteria = {}) : criteria_(criteria) {}
-  void reset() { since_ns_ = -1; }
-  // One observation; returns whether the axis has now been settled for hold_ns.
-  bool update(MonoNs t_ns, double demand_deg, double position_deg, double rate_deg_s, bool profile_complete);
-  bool settled() const { return settled_; }
-
- private:
-  SettleCriteria criteria_;
-  MonoNs since_ns_ = -1;
-  bool settled_ = false;
-};
-
 struct AclOptions {
   // 2 s: the manual reports ≥ 2 ms per query over Ethernet and ≥ 40 ms over GPIB; two seconds is a dead controller.
   int timeout_ms = 2000;
@@ -112,9 +92,6 @@ class AclTable final : public RotaryTable {
   Status enable() override;
   Status moveTo(int axis, double position_deg) override;
   Result<TableState> readState() override;
-  // Polls readState until every axis in the mask (bit 0 = axis 1) is settled or timeout_ms passes.
-  Result<TableState> waitSettled(unsigned axis_mask, const std::array<double, 3>& demand_deg, int timeout_ms,
-                                 SettleCriteria criteria = {});
 
   // One message; returns the reply data for a query (or, with a framing that answers commands, for any message).
   Result<std::string> transact(const std::string& message);

@@ -81,6 +81,28 @@ struct TableState {
   std::array<bool, 3> profile_complete{};
 };
 
+// Whether one table axis has settled at its demand: the profile complete, then within tolerance_deg and below
+// max_rate_deg_s for hold_ns without a break.
+struct SettleCriteria {
+  double tolerance_deg = 0.0003;  // ≈ 1″: the table's own accuracy class (docs/math.md: table 1″ class)
+  double max_rate_deg_s = 0.01;   // the IEAv code's "stopped" threshold
+  MonoNs hold_ns = 300'000'000;   // servo ringing after a profile dies out well within 0.3 s
+};
+
+class SettleCheck {
+ public:
+  explicit SettleCheck(SettleCriteria criteria = {}) : criteria_(criteria) {}
+  void reset() { since_ns_ = -1; }
+  // One observation; returns whether the axis has now been settled for hold_ns.
+  bool update(MonoNs t_ns, double demand_deg, double position_deg, double rate_deg_s, bool profile_complete);
+  bool settled() const { return settled_; }
+
+ private:
+  SettleCriteria criteria_;
+  MonoNs since_ns_ = -1;
+  bool settled_ = false;
+};
+
 class RotaryTable : public DeviceBase {
  public:
   using DeviceBase::DeviceBase;
@@ -89,6 +111,10 @@ class RotaryTable : public DeviceBase {
   virtual Status enable() = 0;
   virtual Status moveTo(int axis, double position_deg) = 0;
   virtual Result<TableState> readState() = 0;
+  // Polls readState at 100 Hz until every axis in the mask (bit 0 = axis 1) is settled or timeout_ms passes (on
+  // the driver's clock).
+  Result<TableState> waitSettled(unsigned axis_mask, const std::array<double, 3>& demand_deg, int timeout_ms,
+                                 SettleCriteria criteria = {});
 };
 
 }  // namespace tsattitude::devices
