@@ -644,92 +644,107 @@ void growComponent(const std::uint64_t* m, std::uint64_t* comp, int rows, int ro
   }
 }
 
-}  // namespace
+// The integer levels a spot's pixels are classified by (DN): the detection and centroid thresholds over the
+// background, and saturation.
+struct SpotLevels {
+  std::uint32_t detect = 0, centroid = 0, saturation = 0;
+};
 
-// `view` bounds the searched region and `detected_px` is the number of pixels above the detection level that the
-// search found in the spot's blob: more than the spot's own component holds there means another spot in the blob.
-// Components are bit masks a window row (the window is at most 63 pixels wide).
+inline SpotLevels spotLevels(const SpotFinderConfig& config, double background, double noise,
+                             const ImageView& image) {
+  SpotLevels levels;
+  const double detect = background + std::max(config.detect_sigma * noise, config.min_detect_dn);
+  levels.detect = integerLevel(detect);
+  levels.centroid = std::min(levels.detect, integerLevel(background + config.centroid_sigma * noise));
+  levels.saturation = config.saturation_dn > 0 ? std::min(config.saturation_dn, image.saturationLevel())
+                                               : image.saturationLevel();
+  return levels;
+}
+
+// The analysis window [u0, u0 + w) × [v0, v0 + h) of the image around a peak, as bit masks a window row: the
+// pixels at or above each level (m_*), and the components grown from the peak in them (c_*).
+struct MaskWindow {
+  int u0 = 0, v0 = 0, w = 0, h = 0;
+  std::uint64_t* m_det = nullptr;
+  std::uint64_t* m_cen = nullptr;
+  std::uint64_t* m_sat = nullptr;
+  std::uint64_t* c_det = nullptr;
+  std::uint64_t* c_cen = nullptr;
+};
+
+// Places the window at most `radius` from (pu, pv) each way, clipped to the image, and fills its level masks.
 template <typename T>
-SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, const Stats& stats,
-                               const Bounds& view, int detected_px) {
-  const double detect = stats.background + std::max(config_.detect_sigma * stats.noise, config_.min_detect_dn);
-  const std::uint32_t detect_level = integerLevel(detect);
-  const std::uint32_t centroid_level =
-      std::min(detect_level, integerLevel(stats.background + config_.centroid_sigma * stats.noise));
-  const std::uint32_t saturation =
-      config_.saturation_dn > 0 ? std::min(config_.saturation_dn, image.saturationLevel()) : image.saturationLevel();
-  const int radius = config_.max_radius_px;
+inline void loadWindow(const ImageView& image, int pu, int pv, int radius, const SpotLevels& levels,
+                       MaskWindow& win) {
+  win.u0 = std::max(0, pu - radius);
+  win.v0 = std::max(0, pv - radius);
+  win.w = std::min(image.width - 1, pu + radius) - win.u0 + 1;
+  win.h = std::min(image.height - 1, pv + radius) - win.v0 + 1;
+  for (int j = 0; j < win.h; ++j) {
+    rowMasks(rowOf<T>(image, win.v0 + j) + win.u0, win.w, levels.detect, levels.centroid, levels.saturation,
+             win.m_det[j], win.m_cen[j], win.m_sat[j]);
+  }
+}
 
-  SpotResult r;
-  r.noise_dn = stats.noise;
-  r.background_dn = stats.background;
+// A component's pixel count and bounding box (image pixels), and whether it reaches the window's side inside
+// the image (the spot may go on beyond) or the image's border.
+struct Shape {
+  int count = 0, u_min = 0, u_max = 0, v_min = 0, v_max = 0;
+  bool window_side = false, image_border = false;
+};
 
-  std::uint64_t* m_det = row_masks_.data();
-  std::uint64_t* m_cen = m_det + kMaxWindow;
-  std::uint64_t* m_sat = m_cen + kMaxWindow;
-  std::uint64_t* c_det = m_sat + kMaxWindow;
-  std::uint64_t* c_cen = c_det + kMaxWindow;
+inline Shape shapeOf(const std::uint64_t* comp, const MaskWindow& win, const ImageView& image) {
+  const int ww = win.w, wh = win.h, wu0 = win.u0, wv0 = win.v0;
+  Shape sh;
+  sh.u_min = ww;
+  sh.u_max = -1;
+  sh.v_min = wh;
+  sh.v_max = -1;
+  std::uint64_t any = 0;
+  for (int j = 0; j < wh; ++j) {
+    if (comp[j] == 0) continue;
+    any |= comp[j];
+    sh.count += popcount64(comp[j]);
+    sh.v_min = std::min(sh.v_min, j);
+    sh.v_max = std::max(sh.v_max, j);
+  }
+  if (any != 0) {
+    sh.u_min = __builtin_ctzll(any);
+    sh.u_max = 63 - __builtin_clzll(any);
+  }
+  const bool left = sh.u_min == 0, right = sh.u_max == ww - 1, top = sh.v_min == 0,
+             bottom = sh.v_max == wh - 1;
+  sh.image_border = (left && wu0 == 0) || (right && wu0 + ww == image.width) || (top && wv0 == 0) ||
+                    (bottom && wv0 + wh == image.height);
+  sh.window_side = (left && wu0 > 0) || (right && wu0 + ww < image.width) || (top && wv0 > 0) ||
+                   (bottom && wv0 + wh < image.height);
+  sh.u_min += wu0;
+  sh.u_max += wu0;
+  sh.v_min += wv0;
+  sh.v_max += wv0;
+  return sh;
+}
 
-  int wu0 = 0, wv0 = 0, ww = 0, wh = 0;
-  auto setWindow = [&](int pu, int pv) {
-    wu0 = std::max(0, pu - radius);
-    wv0 = std::max(0, pv - radius);
-    ww = std::min(image.width - 1, pu + radius) - wu0 + 1;
-    wh = std::min(image.height - 1, pv + radius) - wv0 + 1;
-    for (int j = 0; j < wh; ++j) {
-      rowMasks(rowOf<T>(image, wv0 + j) + wu0, ww, detect_level, centroid_level, saturation, m_det[j], m_cen[j],
-               m_sat[j]);
-    }
-  };
-  struct Shape {
-    int count = 0, u_min = 0, u_max = 0, v_min = 0, v_max = 0;
-    bool window_side = false, image_border = false;
-  };
-  auto shapeOf = [&](const std::uint64_t* comp) {
-    Shape sh;
-    sh.u_min = ww;
-    sh.u_max = -1;
-    sh.v_min = wh;
-    sh.v_max = -1;
-    std::uint64_t any = 0;
-    for (int j = 0; j < wh; ++j) {
-      if (comp[j] == 0) continue;
-      any |= comp[j];
-      sh.count += popcount64(comp[j]);
-      sh.v_min = std::min(sh.v_min, j);
-      sh.v_max = std::max(sh.v_max, j);
-    }
-    if (any != 0) {
-      sh.u_min = __builtin_ctzll(any);
-      sh.u_max = 63 - __builtin_clzll(any);
-    }
-    const bool left = sh.u_min == 0, right = sh.u_max == ww - 1, top = sh.v_min == 0, bottom = sh.v_max == wh - 1;
-    sh.image_border = (left && wu0 == 0) || (right && wu0 + ww == image.width) || (top && wv0 == 0) ||
-                      (bottom && wv0 + wh == image.height);
-    sh.window_side = (left && wu0 > 0) || (right && wu0 + ww < image.width) || (top && wv0 > 0) ||
-                     (bottom && wv0 + wh < image.height);
-    sh.u_min += wu0;
-    sh.u_max += wu0;
-    sh.v_min += wv0;
-    sh.v_max += wv0;
-    return sh;
-  };
-
-  // The detection-level component; re-centre once on its brightest pixel (the start may be on its flank).
+// The detection-level component around (peak_u, peak_v) into win.c_det, re-centred once on its brightest
+// pixel (the start may be on its flank): moves the peak there and returns the brightest value the component
+// holds.
+template <typename T>
+inline std::uint32_t detectionComponent(const ImageView& image, int radius, const SpotLevels& levels,
+                                        MaskWindow& win, int& peak_u, int& peak_v) {
   std::uint32_t peak = 0;
   for (int attempt = 0; attempt < 2; ++attempt) {
-    setWindow(peak_u, peak_v);
-    growComponent(m_det, c_det, wh, peak_v - wv0, peak_u - wu0);
+    loadWindow<T>(image, peak_u, peak_v, radius, levels, win);
+    growComponent(win.m_det, win.c_det, win.h, peak_v - win.v0, peak_u - win.u0);
     peak = 0;
     int best_u = peak_u, best_v = peak_v;
-    for (int j = 0; j < wh; ++j) {
-      const T* row = rowOf<T>(image, wv0 + j) + wu0;
-      for (std::uint64_t bits = c_det[j]; bits != 0; bits &= bits - 1) {
+    for (int j = 0; j < win.h; ++j) {
+      const T* row = rowOf<T>(image, win.v0 + j) + win.u0;
+      for (std::uint64_t bits = win.c_det[j]; bits != 0; bits &= bits - 1) {
         int i = __builtin_ctzll(bits);
         if (row[i] > peak) {
           peak = row[i];
-          best_u = wu0 + i;
-          best_v = wv0 + j;
+          best_u = win.u0 + i;
+          best_v = win.v0 + j;
         }
       }
     }
@@ -739,68 +754,63 @@ SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, c
       peak_v = best_v;
     }
   }
-  const Shape det = shapeOf(c_det);
-  r.peak_u_px = peak_u;
-  r.peak_v_px = peak_v;
-  r.peak = peak;
+  return peak;
+}
 
-  // Pixels above the detection level in the blob but outside the component: a second spot (a hot pixel or two,
-  // fewer than min_area_px, is not one). Count the component's pixels inside the searched region.
-  int det_in_view = 0;
-  {
-    int lo = std::clamp(view.u0 - wu0, 0, ww), hi = std::clamp(view.u1 - wu0, 0, ww);
-    std::uint64_t cols = (hi >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << hi) - 1)) &
-                         ~((std::uint64_t{1} << lo) - 1);
-    for (int j = std::max(0, view.v0 - wv0); j < std::min(wh, view.v1 - wv0); ++j) {
-      det_in_view += popcount64(c_det[j] & cols);
-    }
-  }
-  if (detected_px - det_in_view >= config_.min_area_px) r.flags |= kSpotAmbiguous;
+// The pixels of component `comp` inside [u0, u1) × [v0, v1) (image pixels).
+inline int pixelsInside(const std::uint64_t* comp, const MaskWindow& win, int u0, int v0, int u1, int v1) {
+  int count = 0;
+  const int lo = std::clamp(u0 - win.u0, 0, win.w), hi = std::clamp(u1 - win.u0, 0, win.w);
+  const std::uint64_t cols =
+      (hi >= 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << hi) - 1)) & ~((std::uint64_t{1} << lo) - 1);
+  for (int j = std::max(0, v0 - win.v0); j < std::min(win.h, v1 - win.v0); ++j)
+    count += popcount64(comp[j] & cols);
+  return count;
+}
 
-  growComponent(m_cen, c_cen, wh, peak_v - wv0, peak_u - wu0);
-  const Shape cen = shapeOf(c_cen);
-  int saturated = 0;
-  for (int j = 0; j < wh; ++j) saturated += popcount64(c_cen[j] & m_sat[j]);
-  r.area_px = cen.count;
-  r.saturated_px = saturated;
-  if (saturated > 0) r.flags |= kSpotSaturated;
-  if (cen.image_border) r.flags |= kSpotEdge;
-  if (cen.window_side || det.window_side) r.flags |= kSpotAmbiguous;  // larger than the window, or merged
-
-  // Local background: mean of a ring three pixels outside the component's box, without centroid-level pixels.
+// Local background: the mean of a ring three pixels outside the centroid component's box (at most `radius`
+// from the peak), without centroid-level pixels; `fallback` when fewer than 8 ring pixels are left.
+template <typename T>
+inline double ringBackground(const ImageView& image, const MaskWindow& win, const Shape& cen, int peak_u,
+                             int peak_v, int radius, double fallback) {
   const int ring = std::min(radius, std::max({peak_u - cen.u_min, cen.u_max - peak_u, peak_v - cen.v_min,
                                               cen.v_max - peak_v}) + 3);
   double ring_sum = 0;
   int ring_n = 0;
   for (int dj = -ring; dj <= ring; ++dj) {
-    const int j = peak_v + dj - wv0;
-    if (j < 0 || j >= wh) continue;
-    const T* row = rowOf<T>(image, wv0 + j) + wu0;
+    const int j = peak_v + dj - win.v0;
+    if (j < 0 || j >= win.h) continue;
+    const T* row = rowOf<T>(image, win.v0 + j) + win.u0;
     const int step = (dj == -ring || dj == ring) ? 1 : 2 * ring;
     for (int di = -ring; di <= ring; di += step) {
-      const int i = peak_u + di - wu0;
-      if (i < 0 || i >= ww || ((m_cen[j] >> i) & 1u) != 0) continue;
+      const int i = peak_u + di - win.u0;
+      if (i < 0 || i >= win.w || ((win.m_cen[j] >> i) & 1u) != 0) continue;
       ring_sum += row[i];
       ++ring_n;
     }
   }
-  const double background = ring_n >= 8 ? ring_sum / ring_n : stats.background;
-  r.background_dn = background;
-  r.snr = (peak - background) / stats.noise;
+  return ring_n >= 8 ? ring_sum / ring_n : fallback;
+}
 
-  // Thresholded, background-subtracted centre of gravity over the centroid-level component, and its 1σ:
-  // var(u) = Σ var_i (u_i − u)² / S², var_i = noise² + K·signal_i, from raw moments about the peak pixel.
-  const double noise2 = stats.noise * stats.noise, gain = config_.gain_dn_per_e;
+// Raw moments about the peak pixel over the centroid component: of the background-subtracted signal w (s, su,
+// sv, suu, svv) and of each pixel's variance noise² + K·w (q, qu, qv, quu, qvv).
+struct Moments {
   double s = 0, su = 0, sv = 0, suu = 0, svv = 0, q = 0, qu = 0, qv = 0, quu = 0, qvv = 0;
-  for (int j = cen.v_min - wv0; j <= cen.v_max - wv0; ++j) {
-    const T* row = rowOf<T>(image, wv0 + j) + wu0;
-    const double y = wv0 + j - peak_v;
+};
+
+template <typename T>
+inline Moments centroidMoments(const ImageView& image, const MaskWindow& win, const Shape& cen, int peak_u,
+                               int peak_v, double background, double noise2, double gain) {
+  Moments m;
+  for (int j = cen.v_min - win.v0; j <= cen.v_max - win.v0; ++j) {
+    const T* row = rowOf<T>(image, win.v0 + j) + win.u0;
+    const double y = win.v0 + j - peak_v;
     double rs = 0, rsu = 0, rsuu = 0, rq = 0, rqu = 0, rquu = 0;
-    for (std::uint64_t bits = c_cen[j]; bits != 0; bits &= bits - 1) {
+    for (std::uint64_t bits = win.c_cen[j]; bits != 0; bits &= bits - 1) {
       const int i = __builtin_ctzll(bits);
       const double w = std::max(static_cast<double>(row[i]) - background, 0.0);
       const double var = noise2 + gain * w;
-      const double x = wu0 + i - peak_u;
+      const double x = win.u0 + i - peak_u;
       rs += w;
       rsu += w * x;
       rsuu += w * x * x;
@@ -808,36 +818,287 @@ SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, c
       rqu += var * x;
       rquu += var * x * x;
     }
-    s += rs;
-    su += rsu;
-    suu += rsuu;
-    sv += rs * y;
-    svv += rs * y * y;
-    q += rq;
-    qu += rqu;
-    quu += rquu;
-    qv += rq * y;
-    qvv += rq * y * y;
+    m.s += rs;
+    m.su += rsu;
+    m.suu += rsuu;
+    m.sv += rs * y;
+    m.svv += rs * y * y;
+    m.q += rq;
+    m.qu += rqu;
+    m.quu += rquu;
+    m.qv += rq * y;
+    m.qvv += rq * y * y;
   }
-  r.sum = s;
-  if (!(s > 0)) {
+  return m;
+}
+
+// The centre of gravity, the spot's σ and the centroid's 1σ from the moments: var(u) = Σ var_i (u_i − u)² /
+// S². Σ var (x − du)² = quu − 2 du qu + du² q (the pixels below the threshold, left out, make the true error
+// somewhat larger; the refinement's 1σ has no such omission). Requires m.s > 0.
+inline void setCentreOfGravity(const Moments& m, int peak_u, int peak_v, SpotResult& r) {
+  const double s = m.s;
+  const double du = m.su / s, dv = m.sv / s;
+  r.u_px = peak_u + du;
+  r.v_px = peak_v + dv;
+  r.spot_sigma_px = std::sqrt(std::max(0.5 * (m.suu / s - du * du + m.svv / s - dv * dv), 0.0));
+  r.sigma_u_px = std::sqrt(std::max(m.quu - 2 * du * m.qu + du * du * m.q, 0.0)) / s;
+  r.sigma_v_px = std::sqrt(std::max(m.qvv - 2 * dv * m.qv + dv * dv * m.q, 0.0)) / s;
+}
+
+}  // namespace
+
+// `view` bounds the searched region and `detected_px` is the number of pixels above the detection level that
+// the search found in the spot's blob: more than the spot's own component holds there means another spot in
+// the blob. Components are bit masks a window row (the window is at most 63 pixels wide).
+template <typename T>
+SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, const Stats& stats,
+                               const Bounds& view, int detected_px) {
+  const SpotLevels levels = spotLevels(config_, stats.background, stats.noise, image);
+  const int radius = config_.max_radius_px;
+
+  SpotResult r;
+  r.noise_dn = stats.noise;
+  r.background_dn = stats.background;
+
+  MaskWindow win;
+  win.m_det = row_masks_.data();
+  win.m_cen = win.m_det + kMaxWindow;
+  win.m_sat = win.m_cen + kMaxWindow;
+  win.c_det = win.m_sat + kMaxWindow;
+  win.c_cen = win.c_det + kMaxWindow;
+
+  const std::uint32_t peak = detectionComponent<T>(image, radius, levels, win, peak_u, peak_v);
+  const Shape det = shapeOf(win.c_det, win, image);
+  r.peak_u_px = peak_u;
+  r.peak_v_px = peak_v;
+  r.peak = peak;
+
+  // Pixels above the detection level in the blob but outside the component: a second spot (a hot pixel or
+  // two, fewer than min_area_px, is not one). Count the component's pixels inside the searched region.
+  const int det_in_view = pixelsInside(win.c_det, win, view.u0, view.v0, view.u1, view.v1);
+  if (detected_px - det_in_view >= config_.min_area_px) r.flags |= kSpotAmbiguous;
+
+  growComponent(win.m_cen, win.c_cen, win.h, peak_v - win.v0, peak_u - win.u0);
+  const Shape cen = shapeOf(win.c_cen, win, image);
+  int saturated = 0;
+  for (int j = 0; j < win.h; ++j) saturated += popcount64(win.c_cen[j] & win.m_sat[j]);
+  r.area_px = cen.count;
+  r.saturated_px = saturated;
+  if (saturated > 0) r.flags |= kSpotSaturated;
+  if (cen.image_border) r.flags |= kSpotEdge;
+  if (cen.window_side || det.window_side) r.flags |= kSpotAmbiguous;  // larger than the window, or merged
+
+  const double background = ringBackground<T>(image, win, cen, peak_u, peak_v, radius, stats.background);
+  r.background_dn = background;
+  r.snr = (peak - background) / stats.noise;
+
+  // Thresholded, background-subtracted centre of gravity over the centroid-level component, and its 1σ from
+  // the noise model (var_i = noise² + K·signal_i).
+  const Moments m = centroidMoments<T>(image, win, cen, peak_u, peak_v, background, stats.noise * stats.noise,
+                                       config_.gain_dn_per_e);
+  r.sum = m.s;
+  if (!(m.s > 0)) {
     r.flags |= kSpotNoSpot;
     r.u_px = r.v_px = r.sigma_u_px = r.sigma_v_px = SpotResult::kNaN;
     return r;
   }
-  const double du = su / s, dv = sv / s;
-  r.u_px = peak_u + du;
-  r.v_px = peak_v + dv;
-  r.spot_sigma_px = std::sqrt(std::max(0.5 * (suu / s - du * du + svv / s - dv * dv), 0.0));
-  // Σ var (x − du)² = quu − 2 du qu + du² q (the pixels below the threshold, left out, make the true error
-  // somewhat larger; the refinement's 1σ has no such omission).
-  r.sigma_u_px = std::sqrt(std::max(quu - 2 * du * qu + du * du * q, 0.0)) / s;
-  r.sigma_v_px = std::sqrt(std::max(qvv - 2 * dv * qv + dv * dv * q, 0.0)) / s;
+  setCentreOfGravity(m, peak_u, peak_v, r);
 
   if (r.flags == 0 && config_.refine) refine<T>(image, r, stats.noise);
   if (r.flags != 0) r.u_px = r.v_px = r.sigma_u_px = r.sigma_v_px = SpotResult::kNaN;
   return r;
 }
+namespace {
+
+typedef float v4f __attribute__((vector_size(16)));
+constexpr int kFitLanes = 4;  // pixels a v4f
+
+// The fit's window: [u0, u0 + nu) × [v0, v0 + nv) of the image, rf the radius it was cut at; its rows are
+// padded to `chunks` whole v4f (npad floats).
+struct FitWindow {
+  int rf = 0, u0 = 0, v0 = 0, nu = 0, nv = 0, chunks = 0, npad = 0;
+};
+
+// The window reaches 2.5σ + 1 px (at least 3, at most max_radius) from the rounded centre of gravity; false
+// when the image cuts it below 5 pixels either way.
+inline bool fitWindow(const ImageView& image, const SpotResult& r, double sigma0, int max_radius,
+                      FitWindow& win) {
+  win.rf = std::clamp(static_cast<int>(std::ceil(2.5 * sigma0 + 1.0)), 3, max_radius);
+  const int cu = static_cast<int>(std::lround(r.u_px)), cv = static_cast<int>(std::lround(r.v_px));
+  win.u0 = std::max(0, cu - win.rf);
+  win.v0 = std::max(0, cv - win.rf);
+  win.nu = std::min(image.width - 1, cu + win.rf) - win.u0 + 1;
+  win.nv = std::min(image.height - 1, cv + win.rf) - win.v0 + 1;
+  if (win.nu < 5 || win.nv < 5) return false;
+  win.chunks = (win.nu + kFitLanes - 1) / kFitLanes;
+  win.npad = win.chunks * kFitLanes;
+  return true;
+}
+
+// The window's pixels as floats into `pix`, rows padded to whole chunks with zeros (masked out by a zero
+// weight); returns their sum.
+template <typename T>
+inline double loadFitPixels(const ImageView& image, const FitWindow& win, float* pix) {
+  double window_sum = 0;
+  for (int j = 0; j < win.nv; ++j) {
+    const T* row = rowOf<T>(image, win.v0 + j) + win.u0;
+    float* out = pix + static_cast<std::size_t>(j) * win.npad;
+    std::uint32_t row_sum = 0;
+    for (int i = 0; i < win.nu; ++i) {
+      out[i] = static_cast<float>(row[i]);
+      row_sum += row[i];
+    }
+    window_sum += row_sum;
+    for (int i = win.nu; i < win.npad; ++i) out[i] = 0.0f;
+  }
+  return window_sum;
+}
+
+// The start p = (u, v, σ, A, B): the centre of gravity, its σ (the thresholded moments run small), the
+// background of the ring and the volume from the whole window (the thresholded sum misses the tails), so that
+// the first pass's information matrix, which gives the 1σ when one pass converges, is evaluated near the
+// solution.
+inline void startParameters(const SpotResult& r, double sigma0, const FitWindow& win, double window_sum,
+                            double (&p)[5]) {
+  p[0] = r.u_px;
+  p[1] = r.v_px;
+  p[2] = sigma0 * 1.1;
+  p[3] = r.sum;
+  p[4] = r.background_dn;
+  auto fraction = [&](double c, int first, int n) {
+    return normalCdf((first + n - 0.5 - c) / p[2]) - normalCdf((first - 0.5 - c) / p[2]);
+  };
+  const double inside = fraction(p[0], win.u0, win.nu) * fraction(p[1], win.v0, win.nv);
+  const double volume = (window_sum - p[4] * win.nu * win.nv) / inside;
+  if (volume > r.sum) p[3] = volume;
+}
+
+// Along one axis: e[k], the fraction of a normal density of centre c and σ sg over pixel first + k, and its
+// derivatives by c (dc) and by σ (ds), for k < n.
+template <typename F>
+inline void pixelFractions(const NormalTable& table, double c, double sg, int first, int n, F* e, F* dc,
+                           F* ds) {
+  const double inv = 1.0 / sg;
+  double a = (first - 0.5 - c) * inv;
+  double cdf_a, pdf_a;
+  normalCdfPdf(table, a, cdf_a, pdf_a);
+  for (int k = 0; k < n; ++k) {
+    double b = a + inv;
+    double cdf_b, pdf_b;
+    normalCdfPdf(table, b, cdf_b, pdf_b);
+    e[k] = static_cast<F>(cdf_b - cdf_a);
+    dc[k] = static_cast<F>((pdf_a - pdf_b) * inv);
+    ds[k] = static_cast<F>((pdf_a * a - pdf_b * b) * inv);
+    a = b;
+    cdf_a = cdf_b;
+    pdf_a = pdf_b;
+  }
+}
+
+// The separable model's factors at the current parameters: per column (padded, zero beyond nu) in single
+// precision, per row in double.
+struct FitAxes {
+  float* ex;
+  float* dex;
+  float* dsx;
+  const float* valid;  // 1 for a column of the window, 0 for padding
+  double* ey;
+  double* dey;
+  double* dsy;
+};
+
+// The weighted normal equations at p, summed in single precision four pixels at a time: sums[0..4] the
+// gradient Jᵀ W r, sums[5..19] the lower triangle of Jᵀ W J row by row, sums[20] the weighted χ².
+inline void normalEquationSums(const float* pix, const FitWindow& win, const FitAxes& ax,
+                               const double (&p)[5], float noise2, float gainf, double (&sums)[21]) {
+  const float amp = static_cast<float>(p[3]), bg = static_cast<float>(p[4]);
+  v4f acc[21] = {};
+  for (int j = 0; j < win.nv; ++j) {
+    const float yj = static_cast<float>(ax.ey[j]), dyj = static_cast<float>(p[3] * ax.dey[j]),
+                syj = static_cast<float>(ax.dsy[j]);
+    const float* prow = pix + static_cast<std::size_t>(j) * win.npad;
+    for (int c = 0; c < win.chunks; ++c) {
+      v4f exv, dexv, dsxv, val, pv;
+      std::memcpy(&exv, ax.ex + c * kFitLanes, sizeof(v4f));
+      std::memcpy(&dexv, ax.dex + c * kFitLanes, sizeof(v4f));
+      std::memcpy(&dsxv, ax.dsx + c * kFitLanes, sizeof(v4f));
+      std::memcpy(&val, ax.valid + c * kFitLanes, sizeof(v4f));
+      std::memcpy(&pv, prow + c * kFitLanes, sizeof(v4f));
+      const v4f shape = exv * yj;
+      const v4f signal = amp * shape;
+      const v4f res = pv - bg - signal;
+      const v4f positive = signal > 0.0f ? signal : 0.0f;
+      const v4f w = val / (noise2 + gainf * positive);
+      const v4f j0 = amp * dexv * yj, j1 = exv * dyj, j2 = amp * (dsxv * yj + exv * syj);
+      const v4f w0 = w * j0, w1 = w * j1, w2 = w * j2, w3 = w * shape;
+      acc[0] += w0 * res;
+      acc[1] += w1 * res;
+      acc[2] += w2 * res;
+      acc[3] += w3 * res;
+      acc[4] += w * res;
+      acc[5] += w0 * j0;
+      acc[6] += w1 * j0;
+      acc[7] += w1 * j1;
+      acc[8] += w2 * j0;
+      acc[9] += w2 * j1;
+      acc[10] += w2 * j2;
+      acc[11] += w3 * j0;
+      acc[12] += w3 * j1;
+      acc[13] += w3 * j2;
+      acc[14] += w3 * shape;
+      acc[15] += w0;
+      acc[16] += w1;
+      acc[17] += w2;
+      acc[18] += w3;
+      acc[19] += w;
+      acc[20] += w * res * res;
+    }
+  }
+  for (int k = 0; k < 21; ++k) {
+    sums[k] = static_cast<double>(acc[k][0]) + static_cast<double>(acc[k][1]) +
+              static_cast<double>(acc[k][2]) + static_cast<double>(acc[k][3]);
+  }
+}
+
+// The information matrix h (symmetric, from the lower triangle in sums[5..19]).
+inline void informationMatrix(const double (&sums)[21], double (&h)[5][5]) {
+  const int lower[15][2] = {{0, 0}, {1, 0}, {1, 1}, {2, 0}, {2, 1}, {2, 2}, {3, 0}, {3, 1},
+                            {3, 2}, {3, 3}, {4, 0}, {4, 1}, {4, 2}, {4, 3}, {4, 4}};
+  for (int k = 0; k < 15; ++k) h[lower[k][0]][lower[k][1]] = h[lower[k][1]][lower[k][0]] = sums[5 + k];
+}
+
+// One Gauss–Newton step h·δ = g applied to p (σ kept in [0.3, rf]); false when h is not positive definite or
+// the parameters leave their domain. `step_u`, `step_v`: the step's size along u and v.
+inline bool gaussNewtonStep(const double (&h)[5][5], const double (&sums)[21], int rf, double (&p)[5],
+                            double& step_u, double& step_v) {
+  double g[5] = {sums[0], sums[1], sums[2], sums[3], sums[4]};
+  double hh[5][5];
+  std::memcpy(hh, h, sizeof(h));  // h stays: the information at this pass's parameters, for the covariance
+  if (!choleskySolve(hh, g)) return false;
+  p[0] += g[0];
+  p[1] += g[1];
+  p[2] = std::clamp(p[2] + g[2], 0.3, static_cast<double>(rf));
+  p[3] += g[3];
+  p[4] += g[4];
+  if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !(p[3] > 0)) return false;
+  step_u = g[0];
+  step_v = g[1];
+  return true;
+}
+
+// The variances of (u, v): the (u, v) block's diagonal of h⁻¹, by solving h·x = e_u and h·x = e_v.
+inline bool positionVariances(const double (&h)[5][5], double& var_u, double& var_v) {
+  double eu[5] = {1, 0, 0, 0, 0}, ev[5] = {0, 1, 0, 0, 0};
+  double h1[5][5], h2[5][5];
+  std::memcpy(h1, h, sizeof(h));
+  std::memcpy(h2, h, sizeof(h));
+  if (!choleskySolve(h1, eu) || !choleskySolve(h2, ev)) return false;
+  var_u = eu[0];
+  var_v = ev[1];
+  return true;
+}
+
+}  // namespace
 
 // Gauss–Newton fit of m = B + A·ex(u)·ey(v), ex(i) the integral of a normal density of σ over pixel column i,
 // weighted by 1/(noise² + K·(m − B)). Parameters p = (u, v, σ, A, B). The window reaches 2.5σ + 1 px from the
@@ -848,161 +1109,47 @@ SpotResult SpotFinder::measure(const ImageView& image, int peak_u, int peak_v, c
 // the ≥ 0.01 px bound of a spot worth refining; larger steps are iterated.
 template <typename T>
 bool SpotFinder::refine(const ImageView& image, SpotResult& r, double noise) {
-  typedef float v4f __attribute__((vector_size(16)));
   constexpr double kStepPx = 0.05;
-  constexpr int kLanes = 4;
-  double sigma0 = std::max(r.spot_sigma_px, 0.5);
-  int rf = std::clamp(static_cast<int>(std::ceil(2.5 * sigma0 + 1.0)), 3, config_.max_radius_px);
-  int cu = static_cast<int>(std::lround(r.u_px)), cv = static_cast<int>(std::lround(r.v_px));
-  int u0 = std::max(0, cu - rf), u1 = std::min(image.width - 1, cu + rf);
-  int v0 = std::max(0, cv - rf), v1 = std::min(image.height - 1, cv + rf);
-  int nu = u1 - u0 + 1, nv = v1 - v0 + 1;
-  if (nu < 5 || nv < 5) return false;
-  const int chunks = (nu + kLanes - 1) / kLanes;
-  const int npad = chunks * kLanes;
-  // Pixels as floats, rows padded to whole chunks (padding is masked out by a zero weight).
-  float* pix = fit_pixels_.data();
-  double window_sum = 0;
-  for (int j = 0; j < nv; ++j) {
-    const T* row = rowOf<T>(image, v0 + j) + u0;
-    float* out = pix + static_cast<std::size_t>(j) * npad;
-    std::uint32_t row_sum = 0;
-    for (int i = 0; i < nu; ++i) {
-      out[i] = static_cast<float>(row[i]);
-      row_sum += row[i];
-    }
-    window_sum += row_sum;
-    for (int i = nu; i < npad; ++i) out[i] = 0.0f;
-  }
-  // The start: the centre of gravity, its σ (the thresholded moments run small), the background of the ring and
-  // the volume from the whole window (the thresholded sum misses the tails), so that the first pass's information
-  // matrix, which gives the 1σ when one pass converges, is evaluated near the solution.
-  double p[5] = {r.u_px, r.v_px, sigma0 * 1.1, r.sum, r.background_dn};
-  {
-    auto fraction = [&](double c, int first, int n) {
-      return normalCdf((first + n - 0.5 - c) / p[2]) - normalCdf((first - 0.5 - c) / p[2]);
-    };
-    double inside = fraction(p[0], u0, nu) * fraction(p[1], v0, nv);
-    double volume = (window_sum - p[4] * nu * nv) / inside;
-    if (volume > r.sum) p[3] = volume;
-  }
+  const double sigma0 = std::max(r.spot_sigma_px, 0.5);
+  FitWindow win;
+  if (!fitWindow(image, r, sigma0, config_.max_radius_px, win)) return false;
+  const float* pix = fit_pixels_.data();
+  const double window_sum = loadFitPixels<T>(image, win, fit_pixels_.data());
+  double p[5];
+  startParameters(r, sigma0, win, window_sum, p);
   const float noise2 = static_cast<float>(noise * noise);
   const double gain = config_.gain_dn_per_e;
   const float gainf = static_cast<float>(gain);
-  // Per column (padded): fraction, its derivatives by u and σ, validity; per row: the same in v.
-  float* ex = fit_ex_.data();
-  float* dex = fit_dex_.data();
-  float* dsx = fit_dsx_.data();
-  float* valid = fit_valid_.data();
-  double* ey = fit_ey_.data();
-  double* dey = fit_dey_.data();
-  double* dsy = fit_dsy_.data();
-  for (int i = 0; i < npad; ++i) valid[i] = i < nu ? 1.0f : 0.0f;
+  const FitAxes ax{fit_ex_.data(), fit_dex_.data(), fit_dsx_.data(), fit_valid_.data(),
+                   fit_ey_.data(), fit_dey_.data(), fit_dsy_.data()};
+  for (int i = 0; i < win.npad; ++i) fit_valid_[i] = i < win.nu ? 1.0f : 0.0f;
   const NormalTable& table = normalTable();
-  auto axis = [&table](double c, double sg, int first, int n, auto* e, auto* dc, auto* ds) {
-    using F = std::remove_pointer_t<decltype(e)>;
-    const double inv = 1.0 / sg;
-    double a = (first - 0.5 - c) * inv;
-    double cdf_a, pdf_a;
-    normalCdfPdf(table, a, cdf_a, pdf_a);
-    for (int k = 0; k < n; ++k) {
-      double b = a + inv;
-      double cdf_b, pdf_b;
-      normalCdfPdf(table, b, cdf_b, pdf_b);
-      e[k] = static_cast<F>(cdf_b - cdf_a);
-      dc[k] = static_cast<F>((pdf_a - pdf_b) * inv);
-      ds[k] = static_cast<F>((pdf_a * a - pdf_b * b) * inv);
-      a = b;
-      cdf_a = cdf_b;
-      pdf_a = pdf_b;
-    }
-  };
   double h[5][5] = {};
   double chi2 = 0;
   bool converged = false;
   for (int iter = 0; iter < 8 && !converged; ++iter) {
-    axis(p[0], p[2], u0, nu, ex, dex, dsx);
-    for (int i = nu; i < npad; ++i) ex[i] = dex[i] = dsx[i] = 0.0f;
-    axis(p[1], p[2], v0, nv, ey, dey, dsy);
-    const float amp = static_cast<float>(p[3]), bg = static_cast<float>(p[4]);
-    v4f acc[21] = {};
-    for (int j = 0; j < nv; ++j) {
-      const float yj = static_cast<float>(ey[j]), dyj = static_cast<float>(p[3] * dey[j]),
-                  syj = static_cast<float>(dsy[j]);
-      const float* prow = pix + static_cast<std::size_t>(j) * npad;
-      for (int c = 0; c < chunks; ++c) {
-        v4f exv, dexv, dsxv, val, pv;
-        std::memcpy(&exv, ex + c * kLanes, sizeof(v4f));
-        std::memcpy(&dexv, dex + c * kLanes, sizeof(v4f));
-        std::memcpy(&dsxv, dsx + c * kLanes, sizeof(v4f));
-        std::memcpy(&val, valid + c * kLanes, sizeof(v4f));
-        std::memcpy(&pv, prow + c * kLanes, sizeof(v4f));
-        const v4f shape = exv * yj;
-        const v4f signal = amp * shape;
-        const v4f res = pv - bg - signal;
-        const v4f positive = signal > 0.0f ? signal : 0.0f;
-        const v4f w = val / (noise2 + gainf * positive);
-        const v4f j0 = amp * dexv * yj, j1 = exv * dyj, j2 = amp * (dsxv * yj + exv * syj);
-        const v4f w0 = w * j0, w1 = w * j1, w2 = w * j2, w3 = w * shape;
-        acc[0] += w0 * res;
-        acc[1] += w1 * res;
-        acc[2] += w2 * res;
-        acc[3] += w3 * res;
-        acc[4] += w * res;
-        acc[5] += w0 * j0;
-        acc[6] += w1 * j0;
-        acc[7] += w1 * j1;
-        acc[8] += w2 * j0;
-        acc[9] += w2 * j1;
-        acc[10] += w2 * j2;
-        acc[11] += w3 * j0;
-        acc[12] += w3 * j1;
-        acc[13] += w3 * j2;
-        acc[14] += w3 * shape;
-        acc[15] += w0;
-        acc[16] += w1;
-        acc[17] += w2;
-        acc[18] += w3;
-        acc[19] += w;
-        acc[20] += w * res * res;
-      }
-    }
+    pixelFractions(table, p[0], p[2], win.u0, win.nu, ax.ex, ax.dex, ax.dsx);
+    for (int i = win.nu; i < win.npad; ++i) ax.ex[i] = ax.dex[i] = ax.dsx[i] = 0.0f;
+    pixelFractions(table, p[1], p[2], win.v0, win.nv, ax.ey, ax.dey, ax.dsy);
     double sums[21];
-    for (int k = 0; k < 21; ++k) {
-      sums[k] = static_cast<double>(acc[k][0]) + static_cast<double>(acc[k][1]) + static_cast<double>(acc[k][2]) +
-                static_cast<double>(acc[k][3]);
-    }
-    double g[5] = {sums[0], sums[1], sums[2], sums[3], sums[4]};
-    const int lower[15][2] = {{0, 0}, {1, 0}, {1, 1}, {2, 0}, {2, 1}, {2, 2}, {3, 0}, {3, 1},
-                              {3, 2}, {3, 3}, {4, 0}, {4, 1}, {4, 2}, {4, 3}, {4, 4}};
-    for (int k = 0; k < 15; ++k) h[lower[k][0]][lower[k][1]] = h[lower[k][1]][lower[k][0]] = sums[5 + k];
+    normalEquationSums(pix, win, ax, p, noise2, gainf, sums);
+    informationMatrix(sums, h);
     chi2 = sums[20];
-    double hh[5][5];
-    std::memcpy(hh, h, sizeof(h));  // h stays: the information at this pass's parameters, for the covariance
-    if (!choleskySolve(hh, g)) return false;
-    p[0] += g[0];
-    p[1] += g[1];
-    p[2] = std::clamp(p[2] + g[2], 0.3, static_cast<double>(rf));
-    p[3] += g[3];
-    p[4] += g[4];
-    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !(p[3] > 0)) return false;
-    converged = std::abs(g[0]) < kStepPx && std::abs(g[1]) < kStepPx;
+    double step_u = 0, step_v = 0;
+    if (!gaussNewtonStep(h, sums, win.rf, p, step_u, step_v)) return false;
+    converged = std::abs(step_u) < kStepPx && std::abs(step_v) < kStepPx;
   }
   if (!converged) return false;
   if (std::abs(p[0] - r.u_px) > 1.0 || std::abs(p[1] - r.v_px) > 1.0) return false;
-  // Covariance of (u, v): the (u, v) block of h⁻¹, by solving h·x = e_u and h·x = e_v.
-  double eu[5] = {1, 0, 0, 0, 0}, ev[5] = {0, 1, 0, 0, 0};
-  double h1[5][5], h2[5][5];
-  std::memcpy(h1, h, sizeof(h));
-  std::memcpy(h2, h, sizeof(h));
-  if (!choleskySolve(h1, eu) || !choleskySolve(h2, ev)) return false;
+  double var_u = 0, var_v = 0;
+  if (!positionVariances(h, var_u, var_v)) return false;
   double scale = 1.0;
-  int dof = nu * nv - 5;
+  const int dof = win.nu * win.nv - 5;
   if (gain <= 0 && dof > 0) scale = std::max(1.0, chi2 / dof);  // unknown gain: let the residuals speak
   r.u_px = p[0];
   r.v_px = p[1];
-  r.sigma_u_px = std::sqrt(eu[0] * scale);
-  r.sigma_v_px = std::sqrt(ev[1] * scale);
+  r.sigma_u_px = std::sqrt(var_u * scale);
+  r.sigma_v_px = std::sqrt(var_v * scale);
   r.spot_sigma_px = p[2];
   r.background_dn = p[4];
   r.refined = true;
