@@ -1,7 +1,10 @@
 #include "tsattitude/sim/devices/geocom_sim.h"
 
 #include <cmath>
+#include <optional>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "tsattitude/base/parse.h"
 #include "tsattitude/devices/geocom_codec.h"
@@ -115,6 +118,32 @@ void GeoComSimulator::onBytes(const std::uint8_t* data, std::size_t n, MonoNs no
   });
 }
 
+namespace {
+constexpr int kIvParam = 2;  // GRC_IVPARAM: a request's parameters are invalid
+}  // namespace
+
+// One request as the handlers answer it: the RPC, its fields, and what the telescope sees at the request's
+// time in the current face, with the instrument's collimation and index error (docs/simulator.md).
+struct GeoComSimulator::Request {
+  int rpc = 0, trid = 0;
+  bool crc = false;
+  std::vector<std::string> args;
+  MonoNs now = 0;
+  TableAngles table;
+  StationTruth truth;  // face 1, of the prism the telescope is on (or its aim)
+  bool face2 = false;
+  bool wrap = false;           // Hz readings wrapped into [0, 2π)
+  double collimation_rad = 0;  // c / sin V
+  double index_rad = 0;        // i
+
+  bool argCount(size_t n) const { return args.size() == n; }
+  std::optional<std::int64_t> argLong(size_t i) const {
+    if (i >= args.size()) return std::nullopt;
+    auto v = devices::decodeGeoComLong(args[i]);
+    return v.ok() ? std::optional<std::int64_t>(*v) : std::nullopt;
+  }
+};
+
 void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
   // GeoComPy's abort: "c" → "?" [GCPY behaviour].
   if (trim(line) == "c") {
@@ -122,20 +151,7 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
     reply("?\r\n");
     return;
   }
-  {
-    std::lock_guard<std::mutex> lock(inject_mutex_);
-    if (pending_aim_) {  // turned by hand: aimed at no prism, in face 1, until AUT_FineAdjust
-      aim_hz_rad_ = pending_aim_->hz_rad;
-      aim_v_rad_ = pending_aim_->v_rad;
-      pending_aim_.reset();
-      face_ = 1;
-      target_ = -2;
-      positioned_ = true;
-      fine_adjusted_ = false;
-      distance_valid_ = false;
-      lock_status_ = 0;
-    }
-  }
+  applyPendingAim();
   devices::GeoComParse parsed = devices::parseGeoComLine(line);
   if (parsed.status == devices::GeoComParseStatus::kNotGeoCom && trim(line).empty()) return;
   countRequest();
@@ -148,163 +164,241 @@ void GeoComSimulator::handleLine(std::string_view line, MonoNs now) {
     return;
   }
   const devices::GeoComMessage& req = parsed.message;
-  const int rpc = req.code;
-  const int trid = req.trid;
-  const bool crc = req.had_crc;
-  std::vector<std::string> args = req.params.empty() ? std::vector<std::string>{}
-                                                     : devices::splitGeoComFields(req.params);
-  auto send = [&](int rc, std::vector<std::string> values, int delay_ms = 0) {
-    {
-      std::lock_guard<std::mutex> lock(inject_mutex_);
-      auto it = injections_.find(rpc);
-      if (it == injections_.end()) it = injections_.find(-1);
-      if (it != injections_.end() && it->second.count > 0) {
-        Injection inj = it->second;
-        if (--it->second.count == 0) injections_.erase(it);
-        reply(formatGeoComReply(inj.as_com ? inj.rc : 0, trid, inj.as_com ? 0 : inj.rc, {}, crc), delay_ms);
-        return;
-      }
-    }
-    reply(formatGeoComReply(0, trid, rc, values, crc), delay_ms);
-  };
-  auto argCount = [&](size_t n) { return args.size() == n; };
-  auto argLong = [&](size_t i) -> std::optional<std::int64_t> {
-    if (i >= args.size()) return std::nullopt;
-    auto v = devices::decodeGeoComLong(args[i]);
-    return v.ok() ? std::optional<std::int64_t>(*v) : std::nullopt;
-  };
-  constexpr int kIvParam = 2;
+  Request rq;
+  rq.rpc = req.code;
+  rq.trid = req.trid;
+  rq.crc = req.had_crc;
+  if (!req.params.empty()) rq.args = devices::splitGeoComFields(req.params);
+  observe(rq, now);
+  answer(rq);
+}
 
-  TableAngles table = table_.angles(now);
-  StationTruth truth = aimed(table, now);
-  // The readings in the current face with the instrument's collimation and index error (docs/simulator.md).
+void GeoComSimulator::applyPendingAim() {
+  std::lock_guard<std::mutex> lock(inject_mutex_);
+  if (!pending_aim_) return;
+  // Turned by hand: aimed at no prism, in face 1, until AUT_FineAdjust.
+  aim_hz_rad_ = pending_aim_->hz_rad;
+  aim_v_rad_ = pending_aim_->v_rad;
+  pending_aim_.reset();
+  face_ = 1;
+  target_ = -2;
+  positioned_ = true;
+  fine_adjusted_ = false;
+  distance_valid_ = false;
+  lock_status_ = 0;
+}
+
+void GeoComSimulator::observe(Request& rq, MonoNs now) const {
+  rq.now = now;
+  rq.table = table_.angles(now);
+  rq.truth = aimed(rq.table, now);
   const double arcsec = kPi / 180 / 3600;
-  const double c = config_.setup.collimation_arcsec * arcsec / std::sin(truth.v_rad);
-  const double i = config_.setup.index_arcsec * arcsec;
-  const bool face2 = face_ == 2;
-  const bool wrap = face2 || target_ >= 0;
-  auto hz = [&] {
-    const double read = (face2 ? truth.hz_rad + kPi - c : truth.hz_rad + c) + config_.angle_noise_rad * noise(now);
-    return encodeGeoComDouble(wrap ? wrapTwoPi(read) : read);
-  };
-  auto v = [&] {
-    return encodeGeoComDouble((face2 ? 2 * kPi - truth.v_rad : truth.v_rad) + i + config_.angle_noise_rad * noise(now));
-  };
+  rq.collimation_rad = config_.setup.collimation_arcsec * arcsec / std::sin(rq.truth.v_rad);
+  rq.index_rad = config_.setup.index_arcsec * arcsec;
+  rq.face2 = face_ == 2;
+  rq.wrap = rq.face2 || target_ >= 0;
+}
 
-  switch (rpc) {
-    case 0: send(0, {}); return;
-    case 110: send(0, {"1", "20", "0"}); return;
-    case 5034: send(0, {"2", "20", "0"}); return;
-    case 5004: send(0, {devices::encodeGeoComString(config_.instrument_name)}); return;
-    case 5003: send(0, {std::to_string(config_.serial_number)}); return;
-    case 5008: send(0, {"2026", "'12'", "'14'", "'12'", "'00'", "'00'"}); return;
-    case 108: send(0, {"15"}); return;
-    case 18005:
-    case 18007: {
-      auto on = argLong(0);
-      if (!argCount(1) || !on || (*on != 0 && *on != 1)) return send(kIvParam, {});
-      if (rpc == 18005) {
-        atr_on_ = *on == 1;
-        if (!*on) lock_on_ = false;
-      } else {
-        lock_on_ = *on == 1;
-        if (*on) atr_on_ = true;  // LOCK on switches ATR on too (B §1.8)
-        if (!*on) lock_status_ = 0;
-      }
-      return send(0, {});
-    }
-    case 18006: send(0, {atr_on_ ? "1" : "0"}); return;
-    case 18008: send(0, {lock_on_ ? "1" : "0"}); return;
-    case 2020: {
-      auto m = argLong(0);
-      if (!argCount(1) || !m || *m < 0 || *m > 14) return send(kIvParam, {});
-      edm_mode_ = static_cast<int>(*m);
-      return send(0, {});
-    }
-    case 2021: send(0, {std::to_string(edm_mode_.load())}); return;
-    case 2008: {
-      auto cmd = argLong(0);
-      if (!argCount(2) || !cmd) return send(kIvParam, {});
-      if (*cmd == 0 || *cmd == 3) {
-        distance_valid_ = false;
-      } else {
-        distance_valid_ = truth.prism_visible;
-      }
-      return send(0, {}, config_.measurement_latency_ms);
-    }
-    case 2107: {
-      if (!argCount(1)) return send(kIvParam, {});
-      return send(0, {hz(), v()}, config_.measurement_latency_ms);
-    }
-    case 2003: {
-      if (!argCount(1)) return send(kIvParam, {});
-      long ms = static_cast<long>((now - boot_ns_) / 1'000'000);
-      return send(0, {hz(), v(), encodeGeoComDouble(config_.angle_noise_rad), std::to_string(ms), "0", "0",
-                      encodeGeoComDouble(config_.angle_noise_rad), std::to_string(ms), face_ == 2 ? "1" : "0"},
-                  config_.measurement_latency_ms);
-    }
-    case 2108:
-    case 2117: {
-      if (rpc == 2108 && !argCount(2)) return send(kIvParam, {});
-      if (rpc == 2117) distance_valid_ = truth.prism_visible;
-      if (!truth.prism_visible) return send(1292, {"0", "0", "0"}, config_.measurement_latency_ms);
-      bool tracking_lost = lock_on_ && lock_status_ == 0 && fine_adjusted_;
-      if (!distance_valid_ || tracking_lost) {
-        return send(1285, {hz(), v(), "0"}, config_.measurement_latency_ms);
-      }
-      send(0, {hz(), v(), encodeGeoComDouble(truth.slope_distance_m + config_.distance_noise_m * noise(now), 5)},
-           config_.measurement_latency_ms);
-      int left = lose_lock_after_.load();
-      if (left > 0 && lose_lock_after_.compare_exchange_strong(left, left - 1) && left == 1) lock_status_ = 0;
-      return;
-    }
-    case 9037: {
-      if (!argCount(3)) return send(kIvParam, {});
-      if (positioned_) {
-        auto range_hz = devices::decodeGeoComDouble(args[0]), range_v = devices::decodeGeoComDouble(args[1]);
-        if (!range_hz || !range_v) return send(kIvParam, {});
-        if (target_ == -2 && !fineAdjustTo(std::fabs(*range_hz), std::fabs(*range_v), table, now)) {
-          fine_adjusted_ = false;
-          return send(8710, {}, config_.fine_adjust_latency_ms);
-        }
-        fine_adjusted_ = true;
-        return send(0, {}, config_.fine_adjust_latency_ms);
-      }
-      if (!truth.prism_visible) {
-        fine_adjusted_ = false;
-        return send(8710, {}, config_.fine_adjust_latency_ms);
-      }
-      fine_adjusted_ = true;
-      return send(0, {}, config_.fine_adjust_latency_ms);
-    }
-    case 9027: {
-      if (!argCount(5)) return send(kIvParam, {});
-      auto to_hz = devices::decodeGeoComDouble(args[0]), to_v = devices::decodeGeoComDouble(args[1]);
-      if (!to_hz || !to_v || !std::isfinite(*to_hz) || !(*to_v > 0 && *to_v < 2 * kPi)) return send(kIvParam, {});
-      face_ = *to_v > kPi ? 2 : 1;
-      aim_hz_rad_ = wrapTwoPi(face_ == 2 ? *to_hz - kPi : *to_hz);
-      aim_v_rad_ = face_ == 2 ? 2 * kPi - *to_v : *to_v;
-      target_ = -2;
-      positioned_ = true;
-      fine_adjusted_ = false;
-      distance_valid_ = false;
-      lock_status_ = 0;
-      return send(0, {}, config_.positioning_latency_ms);
-    }
-    case 2026: send(0, {face_ == 2 ? "1" : "0"}); return;
-    case 9013: {
-      if (!argCount(0)) return send(kIvParam, {});
-      if (!lock_on_ || !fine_adjusted_) return send(8714, {});
-      lock_status_ = 1;
-      return send(0, {});
-    }
-    case 6021: send(0, {std::to_string(lock_status_.load())}); return;
-    case 6002:
-    case 6001: send(0, {}); return;
+void GeoComSimulator::answer(const Request& rq) {
+  switch (rq.rpc) {
+    case 0:  // COM_NullProc
+      return send(rq, 0, {});
+    case 110:  // COM_GetSWVersion
+      return send(rq, 0, {"1", "20", "0"});
+    case 5034:  // CSV_GetSWVersion
+      return send(rq, 0, {"2", "20", "0"});
+    case 5004:  // CSV_GetInstrumentName
+      return send(rq, 0, {devices::encodeGeoComString(config_.instrument_name)});
+    case 5003:  // CSV_GetInstrumentNo
+      return send(rq, 0, {std::to_string(config_.serial_number)});
+    case 5008:  // CSV_GetDateTime
+      return send(rq, 0, {"2026", "'12'", "'14'", "'12'", "'00'", "'00'"});
+    case 108:  // COM_GetDoublePrecision
+      return send(rq, 0, {"15"});
+    case 18005:  // AUS_SetUserAtrState
+    case 18007:  // AUS_SetUserLockState
+      return setAtrOrLock(rq);
+    case 18006:  // AUS_GetUserAtrState
+      return send(rq, 0, {atr_on_ ? "1" : "0"});
+    case 18008:  // AUS_GetUserLockState
+      return send(rq, 0, {lock_on_ ? "1" : "0"});
+    case 2020:  // TMC_SetEdmMode
+      return setEdmMode(rq);
+    case 2021:  // TMC_GetEdmMode
+      return send(rq, 0, {std::to_string(edm_mode_.load())});
+    case 2008:  // TMC_DoMeasure
+      return doMeasure(rq);
+    case 2107:  // TMC_GetAngle5
+      return getAngle5(rq);
+    case 2003:  // TMC_GetAngle1
+      return getAngle1(rq);
+    case 2108:  // TMC_GetSimpleMea
+    case 2117:  // TMC_QuickDist
+      return measureDistance(rq);
+    case 9037:  // AUT_FineAdjust
+      return fineAdjust(rq);
+    case 9027:  // AUT_MakePositioning
+      return makePositioning(rq);
+    case 2026:  // TMC_GetFace
+      return send(rq, 0, {face_ == 2 ? "1" : "0"});
+    case 9013:  // AUT_LockIn
+      return lockIn(rq);
+    case 6021:  // MOT_ReadLockStatus
+      return send(rq, 0, {std::to_string(lock_status_.load())});
+    case 6002:  // MOT_StopController
+    case 6001:  // MOT_StartController
+      return send(rq, 0, {});
     default:
-      reply(formatGeoComReply(3081, trid, 0, {}, crc));
-      return;
+      return reply(formatGeoComReply(3081, rq.trid, 0, {}, rq.crc));
   }
+}
+
+void GeoComSimulator::send(const Request& rq, int rc, std::vector<std::string> values, int delay_ms) {
+  {
+    std::lock_guard<std::mutex> lock(inject_mutex_);
+    auto it = injections_.find(rq.rpc);
+    if (it == injections_.end()) it = injections_.find(-1);
+    if (it != injections_.end() && it->second.count > 0) {
+      Injection inj = it->second;
+      if (--it->second.count == 0) injections_.erase(it);
+      reply(formatGeoComReply(inj.as_com ? inj.rc : 0, rq.trid, inj.as_com ? 0 : inj.rc, {}, rq.crc),
+            delay_ms);
+      return;
+    }
+  }
+  reply(formatGeoComReply(0, rq.trid, rc, values, rq.crc), delay_ms);
+}
+
+std::string GeoComSimulator::readHz(const Request& rq) {
+  const StationTruth& t = rq.truth;
+  const double c = rq.collimation_rad;
+  const double read =
+      (rq.face2 ? t.hz_rad + kPi - c : t.hz_rad + c) + config_.angle_noise_rad * noise(rq.now);
+  return encodeGeoComDouble(rq.wrap ? wrapTwoPi(read) : read);
+}
+
+std::string GeoComSimulator::readV(const Request& rq) {
+  const StationTruth& t = rq.truth;
+  return encodeGeoComDouble((rq.face2 ? 2 * kPi - t.v_rad : t.v_rad) + rq.index_rad +
+                            config_.angle_noise_rad * noise(rq.now));
+}
+
+// AUS_SetUserAtrState / AUS_SetUserLockState: ATR off switches LOCK off; LOCK on switches ATR on too (B
+// §1.8); LOCK off loses the lock.
+void GeoComSimulator::setAtrOrLock(const Request& rq) {
+  auto on = rq.argLong(0);
+  if (!rq.argCount(1) || !on || (*on != 0 && *on != 1)) return send(rq, kIvParam, {});
+  if (rq.rpc == 18005) {
+    atr_on_ = *on == 1;
+    if (!*on) lock_on_ = false;
+  } else {
+    lock_on_ = *on == 1;
+    if (*on) atr_on_ = true;
+    if (!*on) lock_status_ = 0;
+  }
+  send(rq, 0, {});
+}
+
+void GeoComSimulator::setEdmMode(const Request& rq) {
+  auto m = rq.argLong(0);
+  if (!rq.argCount(1) || !m || *m < 0 || *m > 14) return send(rq, kIvParam, {});
+  edm_mode_ = static_cast<int>(*m);
+  send(rq, 0, {});
+}
+
+// TMC_DoMeasure: TMC_STOP (0) and TMC_CLEAR (3) clear the distance; the others measure it when the prism is
+// seen.
+void GeoComSimulator::doMeasure(const Request& rq) {
+  auto cmd = rq.argLong(0);
+  if (!rq.argCount(2) || !cmd) return send(rq, kIvParam, {});
+  if (*cmd == 0 || *cmd == 3) {
+    distance_valid_ = false;
+  } else {
+    distance_valid_ = rq.truth.prism_visible;
+  }
+  send(rq, 0, {}, config_.measurement_latency_ms);
+}
+
+void GeoComSimulator::getAngle5(const Request& rq) {
+  if (!rq.argCount(1)) return send(rq, kIvParam, {});
+  send(rq, 0, {readHz(rq), readV(rq)}, config_.measurement_latency_ms);
+}
+
+// TMC_GetAngle1: Hz, V, their accuracy and time, the (zero) cross and length inclinations, and the face.
+void GeoComSimulator::getAngle1(const Request& rq) {
+  if (!rq.argCount(1)) return send(rq, kIvParam, {});
+  long ms = static_cast<long>((rq.now - boot_ns_) / 1'000'000);
+  send(rq, 0,
+       {readHz(rq), readV(rq), encodeGeoComDouble(config_.angle_noise_rad), std::to_string(ms), "0", "0",
+        encodeGeoComDouble(config_.angle_noise_rad), std::to_string(ms), face_ == 2 ? "1" : "0"},
+       config_.measurement_latency_ms);
+}
+
+// TMC_GetSimpleMea (a distance from TMC_DoMeasure) and TMC_QuickDist (measures one): no prism 1292; no
+// distance or the lock lost 1285 with the angles; else the angles and the slope distance. Counts down
+// loseLockAfter.
+void GeoComSimulator::measureDistance(const Request& rq) {
+  if (rq.rpc == 2108 && !rq.argCount(2)) return send(rq, kIvParam, {});
+  if (rq.rpc == 2117) distance_valid_ = rq.truth.prism_visible;
+  if (!rq.truth.prism_visible) return send(rq, 1292, {"0", "0", "0"}, config_.measurement_latency_ms);
+  bool tracking_lost = lock_on_ && lock_status_ == 0 && fine_adjusted_;
+  if (!distance_valid_ || tracking_lost) {
+    return send(rq, 1285, {readHz(rq), readV(rq), "0"}, config_.measurement_latency_ms);
+  }
+  send(rq, 0,
+       {readHz(rq), readV(rq),
+        encodeGeoComDouble(rq.truth.slope_distance_m + config_.distance_noise_m * noise(rq.now), 5)},
+       config_.measurement_latency_ms);
+  int left = lose_lock_after_.load();
+  if (left > 0 && lose_lock_after_.compare_exchange_strong(left, left - 1) && left == 1) lock_status_ = 0;
+}
+
+// AUT_FineAdjust: after a positioning, searches the prisms within the given ranges around the aim (8710, no
+// target, when none is there); before, succeeds when the sensor's prism is seen.
+void GeoComSimulator::fineAdjust(const Request& rq) {
+  if (!rq.argCount(3)) return send(rq, kIvParam, {});
+  if (positioned_) {
+    auto range_hz = devices::decodeGeoComDouble(rq.args[0]),
+         range_v = devices::decodeGeoComDouble(rq.args[1]);
+    if (!range_hz || !range_v) return send(rq, kIvParam, {});
+    if (target_ == -2 && !fineAdjustTo(std::fabs(*range_hz), std::fabs(*range_v), rq.table, rq.now)) {
+      fine_adjusted_ = false;
+      return send(rq, 8710, {}, config_.fine_adjust_latency_ms);
+    }
+    fine_adjusted_ = true;
+    return send(rq, 0, {}, config_.fine_adjust_latency_ms);
+  }
+  if (!rq.truth.prism_visible) {
+    fine_adjusted_ = false;
+    return send(rq, 8710, {}, config_.fine_adjust_latency_ms);
+  }
+  fine_adjusted_ = true;
+  send(rq, 0, {}, config_.fine_adjust_latency_ms);
+}
+
+// AUT_MakePositioning: turns to (Hz, V), V > π in face 2, aimed at no prism.
+void GeoComSimulator::makePositioning(const Request& rq) {
+  if (!rq.argCount(5)) return send(rq, kIvParam, {});
+  auto to_hz = devices::decodeGeoComDouble(rq.args[0]), to_v = devices::decodeGeoComDouble(rq.args[1]);
+  if (!to_hz || !to_v || !std::isfinite(*to_hz) || !(*to_v > 0 && *to_v < 2 * kPi))
+    return send(rq, kIvParam, {});
+  face_ = *to_v > kPi ? 2 : 1;
+  aim_hz_rad_ = wrapTwoPi(face_ == 2 ? *to_hz - kPi : *to_hz);
+  aim_v_rad_ = face_ == 2 ? 2 * kPi - *to_v : *to_v;
+  target_ = -2;
+  positioned_ = true;
+  fine_adjusted_ = false;
+  distance_valid_ = false;
+  lock_status_ = 0;
+  send(rq, 0, {}, config_.positioning_latency_ms);
+}
+
+// AUT_LockIn: needs LOCK mode and a successful FineAdjust (else 8714, GRC_AUT_NOT_ENABLED).
+void GeoComSimulator::lockIn(const Request& rq) {
+  if (!rq.argCount(0)) return send(rq, kIvParam, {});
+  if (!lock_on_ || !fine_adjusted_) return send(rq, 8714, {});
+  lock_status_ = 1;
+  send(rq, 0, {});
 }
 
 }  // namespace tsattitude::sim

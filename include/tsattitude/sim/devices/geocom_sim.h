@@ -90,7 +90,29 @@ class GeoComSimulator final : public SimulatorBase {
   void onNewConnection() override { splitter_.reset(); }
 
  private:
+  // One parsed request and what the telescope sees at its time (geocom_sim.cpp).
+  struct Request;
   void handleLine(std::string_view line, MonoNs now);
+  // A hand turn (aimAt) takes effect before the next request.
+  void applyPendingAim();
+  // The table's angles, the aimed prism's truth and the face's corrections at `now`, into rq.
+  void observe(Request& rq, MonoNs now) const;
+  // The RPC handlers, one an RPC or a pair, dispatched on rq.rpc; each answers with send().
+  void answer(const Request& rq);
+  // Replies RC `rc` with `values` after delay_ms, unless a return code is injected for the RPC.
+  void send(const Request& rq, int rc, std::vector<std::string> values, int delay_ms = 0);
+  // Hz and V as read in the current face, with their noise.
+  std::string readHz(const Request& rq);
+  std::string readV(const Request& rq);
+  void setAtrOrLock(const Request& rq);
+  void setEdmMode(const Request& rq);
+  void doMeasure(const Request& rq);
+  void getAngle5(const Request& rq);
+  void getAngle1(const Request& rq);
+  void measureDistance(const Request& rq);
+  void fineAdjust(const Request& rq);
+  void makePositioning(const Request& rq);
+  void lockIn(const Request& rq);
   // The true face-1 direction and distance of the prism the telescope is on (or of its aim, when on none).
   StationTruth aimed(const TableAngles& table, MonoNs now) const;
   StationTruth reference(size_t k) const;
