@@ -18,6 +18,8 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "tsattitude/devices/acl.h"
 #include "tsattitude/serial/splitters.h"
@@ -57,6 +59,20 @@ class AclTableSimulator final : public SimulatorBase {
   void onNewConnection() override { lines_.reset(); }
 
  private:
+  // One command of a message: its header resolved to the tree's keywords, its arguments, the time
+  // (table_sim.cpp).
+  struct Command;
+  // Each returns the command's error code (0: none; 1 refused, 2 unknown header, 3 bad argument) and appends
+  // its output, if any; called with mutex_ held.
+  int commonCommand(std::string_view command, std::vector<std::string>& outputs) const;
+  int runCommand(const Command& c, std::vector<std::string>& outputs);
+  int interlockCommand(const Command& c);
+  int modeCommand(const Command& c, std::vector<std::string>& outputs);
+  int demandCommand(const Command& c, std::vector<std::string>& outputs);
+  int readCommand(const Command& c, std::vector<std::string>& outputs);
+  int limitCommand(const Command& c);
+  int statusCommand(const Command& c, std::vector<std::string>& outputs);
+
   TableMotion& table_;
   AclTableSimConfig config_;
   std::unique_ptr<devices::AclReplyFraming> framing_;
