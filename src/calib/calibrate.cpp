@@ -146,6 +146,7 @@ struct ImagingFit {
   std::vector<bool> predicted_ok;
   SolverReport report;
   ImagingCovariance covariance = ImagingCovariance::Zero();
+  double ssr_px2 = 0;  // Σ |observed − predicted|² over the accepted spots
   double sigma_px = 0;
   int used = 0;
 };
@@ -158,10 +159,8 @@ void predictAll(const BenchData& data, ImagingFit* fit) {
   }
 }
 
-}  // namespace
-
-Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescription& sensor,
-                                      const SolveOptions& options) {
+// Enough imaging spots and inclinometer poses for determined fits of eq 14 and eq 20.
+Status checkPoseCounts(const BenchData& data) {
   const int n_img = static_cast<int>(data.imaging.size());
   if (n_img < kMinImagingPoses) {
     return makeError(data.source + ": " + std::to_string(n_img) +
@@ -174,84 +173,125 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
                      " inclinometer poses; inclinometer_from_table (eq 20) needs at least " +
                      std::to_string(kMinInclinometerPoses) + " poses whose up directions span two axes");
   }
+  return {};
+}
 
-  ImagingFit fit;
-  fit.params = initialParameters(data, sensor);
-  fit.use.assign(n_img, true);
-
-  // Determinacy check at the start: a parameter the poses do not constrain is named before anything is solved.
-  {
-    ImagingProblem probe(data.imaging, fit.use, {}, &fit.params);
-    Eigen::MatrixXd j = probe.jacobian();
-    Eigen::VectorXd scale = j.colwise().norm();
-    Eigen::MatrixXd js = j;
-    for (int c = 0; c < js.cols(); ++c) js.col(c) /= std::max(scale(c), 1e-300);
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
-    const Eigen::VectorXd s = svd.singularValues();
-    if (!j.allFinite() || s(s.size() - 1) < kMinReciprocalCondition * s(0) || scale.minCoeff() < 1e-300) {
-      return makeError(data.source + ": " + undeterminedMessage(js, svd));
-    }
+// Determinacy at the start parameters: a parameter the poses do not constrain is named before anything is
+// solved.
+Status checkDeterminacy(const BenchData& data, ImagingFit& fit) {
+  ImagingProblem probe(data.imaging, fit.use, {}, &fit.params);
+  Eigen::MatrixXd j = probe.jacobian();
+  Eigen::VectorXd scale = j.colwise().norm();
+  Eigen::MatrixXd js = j;
+  for (int c = 0; c < js.cols(); ++c) js.col(c) /= std::max(scale(c), 1e-300);
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
+  const Eigen::VectorXd s = svd.singularValues();
+  if (!j.allFinite() || s(s.size() - 1) < kMinReciprocalCondition * s(0) || scale.minCoeff() < 1e-300) {
+    return makeError(data.source + ": " + undeterminedMessage(js, svd));
   }
+  return {};
+}
 
-  const double sigma_px = sensor.noise.spot_sigma_px;
-  // The least-squares problem over the accepted spots; its covariance is the one reported.
+// Least squares over the spots fit.use marks, from fit.params: builds the problem, solves it (fit.report),
+// and returns it for the covariance.
+Result<std::unique_ptr<ImagingProblem>> solveLeastSquares(const BenchData& data, const SolveOptions& options,
+                                                          ImagingFit& fit) {
+  auto problem = std::make_unique<ImagingProblem>(data.imaging, fit.use, ImagingProblemConfig{}, &fit.params);
+  fit.report = problem->solve(options.max_iterations);
+  if (!fit.report.usable)
+    return makeError(data.source + ": the solve of eq 14 failed: " + fit.report.message);
+  return problem;
+}
+
+// Stage 1 of the robust fit: a Cauchy loss lets gross spot errors pull little while the fit finds the truth
+// of the others.
+Status solveCauchy(const BenchData& data, double sigma_px, const SolveOptions& options, ImagingFit& fit) {
+  ImagingProblemConfig cauchy;
+  cauchy.loss = ImagingProblemConfig::Loss::kCauchy;
+  cauchy.loss_scale_px = options.robust_scale_sigma * sigma_px;
+  ImagingProblem problem(data.imaging, fit.use, cauchy, &fit.params);
+  fit.report = problem.solve(options.max_iterations);
+  if (!fit.report.usable)
+    return makeError(data.source + ": the robust solve of eq 14 failed: " + fit.report.message);
+  return {};
+}
+
+// The spots within reject_sigma σ of the model at fit.params, σ the larger of the expected noise and the
+// robust estimate from the median distance (Rayleigh median = 1.1774 σ).
+std::vector<bool> acceptedSpots(const BenchData& data, double sigma_px, double reject_sigma,
+                                ImagingFit& fit) {
+  const int n_img = static_cast<int>(data.imaging.size());
+  predictAll(data, &fit);
+  std::vector<double> d;
+  for (int i = 0; i < n_img; ++i) {
+    if (fit.predicted_ok[i]) d.push_back((data.imaging[i].uv_px - fit.predicted[i]).norm());
+  }
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  const double sigma_robust = d.empty() ? sigma_px : d[d.size() / 2] / 1.1774100225154747;
+  const double threshold = reject_sigma * std::max(sigma_px, sigma_robust);
+  std::vector<bool> use(n_img);
+  for (int i = 0; i < n_img; ++i) {
+    use[i] = fit.predicted_ok[i] && (data.imaging[i].uv_px - fit.predicted[i]).norm() <= threshold;
+  }
+  return use;
+}
+
+// Eq 14: plain least squares, or (options.robust) the Cauchy stage, then rejection and least squares over the
+// rest, repeated until the set of accepted spots is stable, so that the covariance is the textbook one.
+// Returns the last least-squares problem (whose covariance is the one reported); fit.use holds the accepted
+// spots.
+Result<std::unique_ptr<ImagingProblem>> solveImaging(const BenchData& data, double sigma_px,
+                                                     const SolveOptions& options, ImagingFit& fit) {
+  if (!options.robust) return solveLeastSquares(data, options, fit);
+  if (auto s = solveCauchy(data, sigma_px, options, fit); !s) return s.error();
   std::unique_ptr<ImagingProblem> final_problem;
-  if (options.robust) {
-    // Stage 1: a Cauchy loss lets gross spot errors pull little while the fit finds the truth of the others.
-    ImagingProblemConfig cauchy;
-    cauchy.loss = ImagingProblemConfig::Loss::kCauchy;
-    cauchy.loss_scale_px = options.robust_scale_sigma * sigma_px;
-    ImagingProblem problem(data.imaging, fit.use, cauchy, &fit.params);
-    fit.report = problem.solve(options.max_iterations);
-    if (!fit.report.usable) return makeError(data.source + ": the robust solve of eq 14 failed: " + fit.report.message);
-    // Stage 2, repeated until the set of accepted spots is stable: reject spots further than reject_sigma σ (σ the
-    // larger of the expected noise and the robust estimate from the median distance: Rayleigh median = 1.1774 σ),
-    // then least squares over the rest so that the covariance is the textbook one.
-    for (int round = 0; round < 4; ++round) {
-      predictAll(data, &fit);
-      std::vector<double> d;
-      for (int i = 0; i < n_img; ++i) {
-        if (fit.predicted_ok[i]) d.push_back((data.imaging[i].uv_px - fit.predicted[i]).norm());
-      }
-      std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-      const double sigma_robust = d.empty() ? sigma_px : d[d.size() / 2] / 1.1774100225154747;
-      const double threshold = options.reject_sigma * std::max(sigma_px, sigma_robust);
-      std::vector<bool> use(n_img);
-      for (int i = 0; i < n_img; ++i) {
-        use[i] = fit.predicted_ok[i] && (data.imaging[i].uv_px - fit.predicted[i]).norm() <= threshold;
-      }
-      if (final_problem && use == fit.use) break;
-      fit.use = use;
-      final_problem = std::make_unique<ImagingProblem>(data.imaging, fit.use, ImagingProblemConfig{}, &fit.params);
-      fit.report = final_problem->solve(options.max_iterations);
-      if (!fit.report.usable) return makeError(data.source + ": the solve of eq 14 failed: " + fit.report.message);
-    }
-  } else {
-    final_problem = std::make_unique<ImagingProblem>(data.imaging, fit.use, ImagingProblemConfig{}, &fit.params);
-    fit.report = final_problem->solve(options.max_iterations);
-    if (!fit.report.usable) return makeError(data.source + ": the solve of eq 14 failed: " + fit.report.message);
+  for (int round = 0; round < 4; ++round) {
+    std::vector<bool> use = acceptedSpots(data, sigma_px, options.reject_sigma, fit);
+    if (final_problem && use == fit.use) break;
+    fit.use = use;
+    auto solved = solveLeastSquares(data, options, fit);
+    if (!solved) return solved.error();
+    final_problem = std::move(*solved);
   }
+  return final_problem;
+}
+
+// The accepted spots' count, residual σ and the parameters' covariance scaled by the residual variance.
+Status imagingUncertainty(const BenchData& data, ImagingProblem& problem, ImagingFit& fit) {
+  const int n_img = static_cast<int>(data.imaging.size());
   fit.used = static_cast<int>(std::count(fit.use.begin(), fit.use.end(), true));
   if (fit.used < kMinImagingPoses) {
     return makeError(data.source + ": only " + std::to_string(fit.used) + " of " + std::to_string(n_img) +
                      " spots agree with the model; eq 14 needs at least " + std::to_string(kMinImagingPoses));
   }
   predictAll(data, &fit);
-  double ssr = 0;
+  fit.ssr_px2 = 0;
   for (int i = 0; i < n_img; ++i) {
-    if (fit.use[i]) ssr += (data.imaging[i].uv_px - fit.predicted[i]).squaredNorm();
+    if (fit.use[i]) fit.ssr_px2 += (data.imaging[i].uv_px - fit.predicted[i]).squaredNorm();
   }
   const int dof = 2 * fit.used - kImagingParamCount;
-  fit.sigma_px = std::sqrt(ssr / dof);
-  {
-    if (!final_problem->covariance(&fit.covariance)) {
-      return makeError(data.source + ": the covariance of eq 14 is rank deficient: the poses do not determine every "
-                                     "parameter");
-    }
-    fit.covariance *= fit.sigma_px * fit.sigma_px;
+  fit.sigma_px = std::sqrt(fit.ssr_px2 / dof);
+  if (!problem.covariance(&fit.covariance)) {
+    return makeError(data.source +
+                     ": the covariance of eq 14 is rank deficient: the poses do not determine every "
+                     "parameter");
   }
+  fit.covariance *= fit.sigma_px * fit.sigma_px;
+  return {};
+}
 
-  // Eq 18–20: inclinometer_from_table by orthogonal Procrustes.
+struct InclinometerFit {
+  Eigen::Matrix3d inclinometer_from_table = Eigen::Matrix3d::Identity();
+  std::vector<InclinometerResidual> residuals;
+  double ssr = 0;  // Σ |measured − predicted|² of the up vectors
+  double sigma_rad = 0;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+};
+
+// Eq 18–20: inclinometer_from_table by orthogonal Procrustes; the residuals of eq 18 as (η, μ) differences
+// and the covariance of the small rotation about the inclinometer's axes: each pose constrains the two
+// directions perpendicular to its up vector a, JᵀJ = Σ (I − a aᵀ).
+Result<InclinometerFit> fitInclinometer(const BenchData& data) {
   std::vector<Eigen::Vector3d> up_in_table, up_in_incl;
   for (const auto& o : data.inclinometer) {
     up_in_table.push_back(model::upInTable(o.beta_rad, o.gamma_rad));
@@ -259,20 +299,11 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
   }
   const auto procrustes = model::orthogonalProcrustes(up_in_table, up_in_incl);
   if (!procrustes.ok()) return makeError(data.source + ": inclinometer poses: " + procrustes.message());
-  const Eigen::Matrix3d incl_from_table = procrustes.value();
-
-  CalibrationSolution out;
-  out.solver = fit.report;
-  out.imaging_covariance = fit.covariance;
-  out.imaging_residual_sigma_px = fit.sigma_px;
-  out.skipped_without_spot = data.imaging_without_spot;
-
-  // Residuals of eq 18 as (η, μ) differences and the covariance of the small rotation about the inclinometer's
-  // axes: each pose constrains the two directions perpendicular to its up vector a, JᵀJ = Σ (I − a aᵀ).
-  double incl_ssr = 0;
+  InclinometerFit fit;
+  fit.inclinometer_from_table = procrustes.value();
   Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
   for (size_t i = 0; i < data.inclinometer.size(); ++i) {
-    const Eigen::Vector3d predicted = incl_from_table * up_in_table[i];
+    const Eigen::Vector3d predicted = fit.inclinometer_from_table * up_in_table[i];
     const Eigen::Vector3d& measured = up_in_incl[i];
     InclinometerResidual res;
     res.row = data.inclinometer[i].row;
@@ -280,23 +311,26 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
     res.gamma_rad = data.inclinometer[i].gamma_rad;
     res.residual_rad = {std::asin(measured.x()) - std::asin(predicted.x()),
                         std::asin(measured.y()) - std::asin(predicted.y())};
-    out.inclinometer_residuals.push_back(res);
-    incl_ssr += (measured - predicted).squaredNorm();
+    fit.residuals.push_back(res);
+    fit.ssr += (measured - predicted).squaredNorm();
     info += Eigen::Matrix3d::Identity() - predicted * predicted.transpose();
   }
   const int n_incl = static_cast<int>(data.inclinometer.size());
-  const double incl_sigma = std::sqrt(incl_ssr / std::max(1, 2 * n_incl - 3));
-  out.inclinometer_residual_sigma_rad = incl_sigma;
-  out.inclinometer_covariance = incl_sigma * incl_sigma * info.inverse();
+  fit.sigma_rad = std::sqrt(fit.ssr / std::max(1, 2 * n_incl - 3));
+  fit.covariance = fit.sigma_rad * fit.sigma_rad * info.inverse();
+  return fit;
+}
 
-  formats::Calibration& cal = out.calibration;
+// The calibrated values of the file (eq 21 for camera_from_inclinometer) and their 1σ.
+void setCalibratedValues(const ImagingFit& fit, const InclinometerFit& incl, const SensorDescription& sensor,
+                         formats::Calibration& cal) {
   cal.sensor_camera = sensor.name;
   cal.camera = model::CameraIntrinsics::fromArray(fit.params.intrinsics);
   cal.beam_yaw_rad = fit.params.beam_yaw_rad;
   cal.beam_pitch_rad = 0;
   cal.camera_from_table = fit.params.cameraFromTable();
-  cal.inclinometer_from_table = incl_from_table;
-  cal.camera_from_inclinometer = cal.camera_from_table * incl_from_table.transpose();  // eq 21
+  cal.inclinometer_from_table = incl.inclinometer_from_table;
+  cal.camera_from_inclinometer = cal.camera_from_table * incl.inclinometer_from_table.transpose();  // eq 21
 
   formats::CalibrationSigma sigma;
   const Eigen::VectorXd sd = fit.covariance.diagonal().cwiseSqrt();
@@ -308,19 +342,23 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
   sigma.k2 = sd(kParamK2);
   sigma.beam_yaw_rad = sd(kParamBeamYaw);
   sigma.camera_from_table_rad = sd.segment<3>(kParamRx);
-  sigma.inclinometer_from_table_rad = out.inclinometer_covariance.diagonal().cwiseSqrt();
+  sigma.inclinometer_from_table_rad = incl.covariance.diagonal().cwiseSqrt();
   cal.sigma = sigma;
+}
 
+// Every spot's residual (into `residuals`) and the file's summary: count, rms and why each rejected spot was.
+formats::ImagingResiduals imagingResiduals(const BenchData& data, const ImagingFit& fit,
+                                           const SolveOptions& options, double focal_px,
+                                           std::vector<ImagingResidual>& residuals) {
   formats::ImagingResiduals imaging;
   imaging.count = fit.used;
-  const double focal_px = 0.5 * (cal.camera.ax + cal.camera.ay);
-  for (int i = 0; i < n_img; ++i) {
+  for (size_t i = 0; i < data.imaging.size(); ++i) {
     ImagingResidual r;
     r.row = data.imaging[i].row;
     r.observed_px = data.imaging[i].uv_px;
     r.predicted_px = fit.predicted[i];
     r.rejected = !fit.use[i];
-    out.imaging_residuals.push_back(r);
+    residuals.push_back(r);
     if (r.rejected) {
       const std::string why = fit.predicted_ok[i]
                                   ? "spot " + fmt(r.residual().norm(), 3) + " px from the model (more than " +
@@ -329,11 +367,44 @@ Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescrip
       imaging.rejected.push_back({r.row, why});
     }
   }
-  imaging.rms_px = std::sqrt(ssr / fit.used);
+  imaging.rms_px = std::sqrt(fit.ssr_px2 / fit.used);
   imaging.rms_deg = imaging.rms_px / focal_px * kDegPerRad;
-  cal.imaging = imaging;
+  return imaging;
+}
+
+}  // namespace
+
+Result<CalibrationSolution> calibrate(const BenchData& data, const SensorDescription& sensor,
+                                      const SolveOptions& options) {
+  if (auto s = checkPoseCounts(data); !s) return s.error();
+  ImagingFit fit;
+  fit.params = initialParameters(data, sensor);
+  fit.use.assign(data.imaging.size(), true);
+  if (auto s = checkDeterminacy(data, fit); !s) return s.error();
+
+  auto problem = solveImaging(data, sensor.noise.spot_sigma_px, options, fit);
+  if (!problem) return problem.error();
+  if (auto s = imagingUncertainty(data, **problem, fit); !s) return s.error();
+  const auto incl = fitInclinometer(data);
+  if (!incl) return incl.error();
+
+  CalibrationSolution out;
+  out.solver = fit.report;
+  out.imaging_covariance = fit.covariance;
+  out.imaging_residual_sigma_px = fit.sigma_px;
+  out.skipped_without_spot = data.imaging_without_spot;
+  out.inclinometer_residuals = incl->residuals;
+  out.inclinometer_residual_sigma_rad = incl->sigma_rad;
+  out.inclinometer_covariance = incl->covariance;
+
+  formats::Calibration& cal = out.calibration;
+  setCalibratedValues(fit, *incl, sensor, cal);
+  cal.imaging =
+      imagingResiduals(data, fit, options, 0.5 * (cal.camera.ax + cal.camera.ay), out.imaging_residuals);
   // Per axis (η, μ), as formats::sensorModel reads it for the fusion's σ of the up direction.
-  cal.inclinometer = formats::InclinometerResiduals{n_incl, std::sqrt(incl_ssr / (2.0 * n_incl)) * kDegPerRad};
+  const int n_incl = static_cast<int>(data.inclinometer.size());
+  cal.inclinometer =
+      formats::InclinometerResiduals{n_incl, std::sqrt(incl->ssr / (2.0 * n_incl)) * kDegPerRad};
 
   // Every fourth imaging pose is plenty for an rms over the field of view (the σ varies smoothly over it).
   std::vector<Eigen::Vector3d> poses;

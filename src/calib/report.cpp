@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -166,23 +167,22 @@ std::string perPose(const std::vector<std::vector<double>>& series, const std::v
   return s.str();
 }
 
-}  // namespace
-
-std::string renderReport(const ReportInput& in) {
-  const CalibrationSolution& sol = *in.solution;
-  const SensorDescription& sensor = *in.sensor;
-  const formats::Calibration& c = sol.calibration;
-  const formats::CalibrationSigma sigma = c.sigma.value_or(formats::CalibrationSigma{});
-  const model::CameraIntrinsics ideal = sensor.idealCamera();
-  std::ostringstream h;
+// The document's head: title and style sheet.
+void writeHead(std::ostream& h) {
   h << "<!DOCTYPE html>\n<html lang=en><head><meta charset='utf-8'><title>TS-attitude calibration report</title>"
     << "<style>body{font-family:sans-serif;margin:24px;max-width:1300px;color:#222}"
     << "table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}"
     << "th{background:#eee}table.m td{border:none;padding:0 6px}.plot{background:#fff;border:1px solid #ccc;margin:4px}"
     << "svg text{font-size:11px;font-family:sans-serif}h2{border-bottom:1px solid #999;margin-top:28px}"
     << ".row{display:flex;flex-wrap:wrap;gap:8px}.note{color:#555;font-size:90%}</style></head><body>\n";
+}
+
+// What was calibrated from what, and how the solver went.
+void writeSummary(std::ostream& h, const ReportInput& in) {
+  const CalibrationSolution& sol = *in.solution;
+  const formats::Calibration& c = sol.calibration;
   h << "<h1>TS-attitude sensor calibration</h1>\n<table>"
-    << "<tr><th>sensor</th><td style='text-align:left'>" << esc(sensor.name) << "</td></tr>"
+    << "<tr><th>sensor</th><td style='text-align:left'>" << esc(in.sensor->name) << "</td></tr>"
     << "<tr><th>observations</th><td style='text-align:left'>" << esc(in.observations_source) << "</td></tr>"
     << "<tr><th>created (UTC)</th><td style='text-align:left'>" << esc(c.created) << "</td></tr>"
     << "<tr><th>solver</th><td style='text-align:left'>eq 14 by Levenberg–Marquardt (Ceres), "
@@ -192,8 +192,14 @@ std::string renderReport(const ReportInput& in) {
     << "<tr><th>imaging spots</th><td style='text-align:left'>" << c.imaging->count << " used, "
     << c.imaging->rejected.size() << " rejected, " << sol.skipped_without_spot.size()
     << " poses without a spot skipped</td></tr>"
-    << "<tr><th>inclinometer poses</th><td style='text-align:left'>" << c.inclinometer->count << "</td></tr></table>\n";
+    << "<tr><th>inclinometer poses</th><td style='text-align:left'>" << c.inclinometer->count
+    << "</td></tr></table>\n";
+}
 
+// The paper's Table 1: each parameter ideal, calibrated and its 1σ.
+void writeParameters(std::ostream& h, const formats::Calibration& c, const SensorDescription& sensor) {
+  const formats::CalibrationSigma sigma = c.sigma.value_or(formats::CalibrationSigma{});
+  const model::CameraIntrinsics ideal = sensor.idealCamera();
   h << "<h2>Parameters (the paper's Table 1)</h2>\n<table><tr><th>parameter</th><th>ideal</th><th>calibrated</th>"
        "<th>1σ</th></tr>";
   auto row = [&](const std::string& name, double id, double v, double s, int d) {
@@ -219,6 +225,11 @@ std::string renderReport(const ReportInput& in) {
     << g(sigma.inclinometer_from_table_rad.y() * kArcsecPerRad) << "″ "
     << g(sigma.inclinometer_from_table_rad.z() * kArcsecPerRad)
     << "″<br><span class=note>about inclinometer axes</span></td></tr></table>\n";
+}
+
+// The residuals' size against the expected noise, and the uncertainty the calibration adds to a measurement.
+void writeFitQuality(std::ostream& h, const CalibrationSolution& sol, const SensorDescription& sensor) {
+  const formats::Calibration& c = sol.calibration;
   h << "<p>Imaging residuals: rms distance " << f(c.imaging->rms_px, 3) << " px (" << f(c.imaging->rms_deg, 4)
     << "°), per-axis σ " << f(sol.imaging_residual_sigma_px, 3) << " px (expected " << f(sensor.noise.spot_sigma_px, 3)
     << " px). Inclinometer residuals: rms " << f(c.inclinometer->rms_deg, 5) << "° per axis (expected "
@@ -231,7 +242,12 @@ std::string renderReport(const ReportInput& in) {
       << "°. <span class=note>Most of the yaw part is a constant offset of the body frame (φ and camera_from_table's "
          "turn about the table's vertical trade off); a heading set-up on known points absorbs it.</span></p>\n";
   }
+}
 
+// The residual field over the image, the histograms of the accepted spots' residuals, the rejected spots and
+// the poses without a spot.
+void writeImagingResiduals(std::ostream& h, const CalibrationSolution& sol, const SensorDescription& sensor) {
+  const formats::Calibration& c = sol.calibration;
   h << "<h2>Imaging residuals</h2>\n<div class=row>"
     << residualField(sol, sensor.width_px, sensor.height_px, 100) << "</div>\n";
   std::vector<double> du, dv;
@@ -254,7 +270,9 @@ std::string renderReport(const ReportInput& in) {
     for (int r : sol.skipped_without_spot) h << " " << r;
     h << ".</p>\n";
   }
+}
 
+void writeInclinometerResiduals(std::ostream& h, const CalibrationSolution& sol) {
   h << "<h2>Inclinometer residuals (eq 18)</h2>\n";
   std::vector<double> deta, dmu;
   for (const auto& r : sol.inclinometer_residuals) {
@@ -262,31 +280,51 @@ std::string renderReport(const ReportInput& in) {
     dmu.push_back(r.residual_rad.y() * kArcsecPerRad);
   }
   h << perPose({deta, dmu}, {"η", "μ"}, "arcsec", {"#1f4e9c", "#c0392b"}) << "\n";
+}
 
-  if (in.verification) {
-    const auto& v = *in.verification;
-    h << "<h2>Verification (the paper's section 4, figure 7)</h2>\n<p>" << esc(in.verification_source) << ": "
-      << v.poses.size() << " poses; heading offset between station and table base "
-      << f(v.heading_offset_rad * kDegPerRad, 4) << "°.</p>";
-    std::vector<double> y, p, r;
-    for (const auto& d : v.poses) {
-      y.push_back(d.yaw_dev_rad * kDegPerRad);
-      p.push_back(d.pitch_dev_rad * kDegPerRad);
-      r.push_back(d.roll_dev_rad * kDegPerRad);
-    }
-    h << perPose({y, p, r}, {"yaw", "pitch", "roll"}, "deg", {"#1f4e9c", "#27ae60", "#c0392b"});
-    h << "<table><tr><th></th><th>yaw</th><th>pitch</th><th>roll</th></tr><tr><th>mean |deviation| calibrated (°)</th>";
-    for (int a = 0; a < 3; ++a) h << "<td>" << f(v.mean_abs_rad(a) * kDegPerRad, 5) << "</td>";
-    h << "</tr><tr><th>rms deviation calibrated (°)</th>";
-    for (int a = 0; a < 3; ++a) h << "<td>" << f(v.rms_rad(a) * kDegPerRad, 5) << "</td>";
-    h << "</tr>";
-    if (in.verification_ideal) {
-      h << "<tr><th>mean |deviation| with Table 1's ideal intrinsics and <sup>C</sup><sub>I</sub>R (°, figure 8)</th>";
-      for (int a = 0; a < 3; ++a) h << "<td>" << f(in.verification_ideal->mean_abs_rad(a) * kDegPerRad, 5) << "</td>";
-      h << "</tr>";
-    }
-    h << "</table>\n";
+// The paper's section 4: the deviations per pose and their mean and rms, against the ideal parameters' when
+// given.
+void writeVerification(std::ostream& h, const ReportInput& in) {
+  const auto& v = *in.verification;
+  h << "<h2>Verification (the paper's section 4, figure 7)</h2>\n<p>" << esc(in.verification_source) << ": "
+    << v.poses.size() << " poses; heading offset between station and table base "
+    << f(v.heading_offset_rad * kDegPerRad, 4) << "°.</p>";
+  std::vector<double> y, p, r;
+  for (const auto& d : v.poses) {
+    y.push_back(d.yaw_dev_rad * kDegPerRad);
+    p.push_back(d.pitch_dev_rad * kDegPerRad);
+    r.push_back(d.roll_dev_rad * kDegPerRad);
   }
+  h << perPose({y, p, r}, {"yaw", "pitch", "roll"}, "deg", {"#1f4e9c", "#27ae60", "#c0392b"});
+  h << "<table><tr><th></th><th>yaw</th><th>pitch</th><th>roll</th></tr><tr><th>mean |deviation| calibrated "
+       "(°)</th>";
+  for (int a = 0; a < 3; ++a) h << "<td>" << f(v.mean_abs_rad(a) * kDegPerRad, 5) << "</td>";
+  h << "</tr><tr><th>rms deviation calibrated (°)</th>";
+  for (int a = 0; a < 3; ++a) h << "<td>" << f(v.rms_rad(a) * kDegPerRad, 5) << "</td>";
+  h << "</tr>";
+  if (in.verification_ideal) {
+    h << "<tr><th>mean |deviation| with Table 1's ideal intrinsics and <sup>C</sup><sub>I</sub>R (°, figure "
+         "8)</th>";
+    for (int a = 0; a < 3; ++a)
+      h << "<td>" << f(in.verification_ideal->mean_abs_rad(a) * kDegPerRad, 5) << "</td>";
+    h << "</tr>";
+  }
+  h << "</table>\n";
+}
+
+}  // namespace
+
+std::string renderReport(const ReportInput& in) {
+  const CalibrationSolution& sol = *in.solution;
+  const SensorDescription& sensor = *in.sensor;
+  std::ostringstream h;
+  writeHead(h);
+  writeSummary(h, in);
+  writeParameters(h, sol.calibration, sensor);
+  writeFitQuality(h, sol, sensor);
+  writeImagingResiduals(h, sol, sensor);
+  writeInclinometerResiduals(h, sol);
+  if (in.verification) writeVerification(h, in);
   h << "<p class=note>Generated by tsattitude-calibrate. Conventions: docs/math.md; file formats: docs/formats.md.</p>"
     << "</body></html>\n";
   return h.str();
