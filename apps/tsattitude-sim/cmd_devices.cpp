@@ -90,6 +90,319 @@ struct DevicesArgs {
 
 int scaledMs(int ms, double k) { return std::max(0, int(std::lround(ms / k))); }
 
+// The instruments of the virtual bench: --time-scale K (table rates ×K, accelerations ×K², latencies ÷K) and
+// per-seed, pose-keyed noise, a distinct stream each.
+void configureForBench(const DevicesArgs& a, sim::DeviceSimConfig& config) {
+  const double k = a.time_scale;
+  for (auto& l : config.table_limits) {
+    l.max_rate_deg_s *= k;
+    l.max_accel_deg_s2 *= k * k;
+    l.ring_tau_s /= k;
+    l.ring_hz *= k;
+  }
+  config.total_station.measurement_latency_ms = scaledMs(config.total_station.measurement_latency_ms, k);
+  config.total_station.fine_adjust_latency_ms = scaledMs(config.total_station.fine_adjust_latency_ms, k);
+  config.total_station.positioning_latency_ms = scaledMs(config.total_station.positioning_latency_ms, k);
+  config.inclinometer.latency_ms = scaledMs(config.inclinometer.latency_ms, k);
+  config.total_station.seed = std::uint32_t(a.seed * 3 + 1);
+  config.inclinometer.seed = std::uint32_t(a.seed * 3 + 2);
+  config.total_station.pose_keyed_noise = true;
+  config.inclinometer.pose_keyed_noise = true;
+}
+
+// The virtual bench's truth (--bench): one world for every instrument (moving by itself with --motion) and
+// the files that say what it is.
+struct BenchTruth {
+  std::unique_ptr<sim::BenchWorld> world;
+  std::unique_ptr<sim::MovingBenchWorld> moving;
+  std::string truth_path, motion_truth_path;
+  std::FILE* motion_truth = nullptr;
+};
+
+// Writes truth.json into --out (the truth, the noise model, the floor) and builds the world; with --motion
+// also the bench's files (truth-calibration.yaml for the daemon) and opens motion-truth.jsonl.
+Status setUpBench(const DevicesArgs& a, BenchTruth& bench) {
+  sim::BenchConfig config;
+  config.seed = a.seed;
+  auto rec = sim::simulateBench(config);
+  if (!rec) return rec.error();
+  const std::string out =
+      a.out.empty()
+          ? (std::filesystem::temp_directory_path() / ("tsattitude-bench-" + std::to_string(a.seed))).string()
+          : a.out;
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  bench.truth_path = std::filesystem::absolute(std::filesystem::path(out) / "truth.json").string();
+  if (auto s = writeFileAtomically(bench.truth_path, sim::truthJson(*rec)); !s) return s;
+  bench.world = std::make_unique<sim::BenchWorld>(config.truth);
+  if (!a.motion) return {};
+  if (auto s = sim::writeBench(*rec, out); !s) return s;
+  bench.moving = std::make_unique<sim::MovingBenchWorld>(*bench.world, a.motion_config, monotonicNowNs());
+  bench.motion_truth_path =
+      std::filesystem::absolute(std::filesystem::path(out) / "motion-truth.jsonl").string();
+  bench.motion_truth = std::fopen(bench.motion_truth_path.c_str(), "w");
+  if (bench.motion_truth == nullptr) return makeError(bench.motion_truth_path + ": cannot write");
+  return {};
+}
+
+// The simulated GigE camera showing the spot the true camera model puts at the table's current angles (or
+// where the moving sensor is), its noise keyed by the pose and the frame's index since the table's profile
+// completed.
+Result<std::unique_ptr<sim::SimCamera>> startBenchCamera(const DevicesArgs& a, const BenchTruth& bench,
+                                                         sim::SimulatedInstruments& instruments) {
+  sim::SimCameraConfig cc;
+  cc.width = bench.world->truth().width_px;
+  cc.height = bench.world->truth().height_px;
+  cc.seed = a.seed * 3 + 3;
+  cc.frame_rate_hz = a.camera_fps;  // a pose waits for frames exposed after it settled: less waiting
+  cc.mono16 = true;  // the spot (2e5 e⁻, σ 1.5 px: ≈ 14000 e⁻ at its peak) fits Mono16 at 1 e⁻/DN unsaturated
+  sim::BenchWorld* w = bench.world.get();
+  sim::TableMotion* motion = &instruments.tableMotion();
+  const sim::MovingBenchWorld* mv = bench.moving.get();
+  auto cam = sim::SimCamera::create(cc, [w, motion, mv](MonoNs t) -> std::optional<sim::SpotTruth> {
+    const auto uv = mv ? mv->spot(t) : w->spot(motion->angles(t));
+    if (!uv) return std::nullopt;
+    sim::SpotTruth s;
+    s.u_px = uv->x();
+    s.v_px = uv->y();
+    return s;
+  });
+  if (!cam) return cam.error();
+  std::unique_ptr<sim::SimCamera> camera = std::move(*cam);
+  // Runs on the fake camera's thread only, so the count needs no lock.
+  struct FrameCount {
+    std::uint64_t epoch = ~std::uint64_t{0};
+    std::uint64_t index = 0;
+  };
+  auto count = std::make_shared<FrameCount>();
+  const std::uint64_t seed = a.seed;
+  const std::uint64_t period = std::uint64_t(std::max(0, a.camera_noise_period));
+  camera->setNoiseSeedFunction([motion, count, seed, period](MonoNs t) -> std::optional<std::uint64_t> {
+    const auto d = motion->demand(t);
+    if (d.epoch != count->epoch) count->epoch = d.epoch, count->index = 0;
+    if (!d.complete) return std::nullopt;
+    const std::uint64_t k = count->index++;
+    return sim::poseNoiseKey(seed, d.angles, 3, period > 0 ? k % period : k);
+  });
+  if (auto s = camera->start(); !s) return s.error();
+  return camera;
+}
+
+// The JSON line naming where each instrument listens (and, with --bench, the camera, the truth and the
+// timing).
+std::string readyLine(const DevicesArgs& a, const sim::SimulatedInstruments& instruments,
+                      const sim::SimCamera* camera, const BenchTruth& bench) {
+  if (!a.bench) return instruments.describeJson();
+  auto j = nlohmann::json::parse(instruments.describeJson());
+  j["camera"] = "aravis:" + camera->address();
+  j["camera_serial"] = camera->config().serial;
+  j["truth"] = bench.truth_path;
+  j["time_scale"] = a.time_scale;
+  // When the instruments measure (docs/daemon.md "Timing"): the station and the inclinometer take their
+  // reading when a request arrives; the camera stamps a frame with the host's wall clock as its exposure
+  // ends.
+  j["instrument_timing"] = "request";
+  j["camera_clock"] = "realtime";
+  j["camera_marks"] = "exposure_end";
+  j["seed"] = a.seed;
+  if (bench.moving) {
+    j["motion_truth"] = bench.motion_truth_path;
+    j["calibration"] = std::filesystem::absolute(std::filesystem::path(bench.truth_path).parent_path() /
+                                                 "truth-calibration.yaml")
+                           .string();
+  }
+  return j.dump();
+}
+
+// The control FIFO, created afresh and opened read-write so that a writer closing it never gives EOF.
+Result<UniqueFd> openControlFifo(const std::string& path) {
+  ::unlink(path.c_str());
+  if (::mkfifo(path.c_str(), 0600) != 0) return makeError(path + ": mkfifo: " + std::strerror(errno));
+  UniqueFd fd(::open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC));
+  if (!fd.valid()) return makeError(path + ": open: " + std::strerror(errno));
+  return fd;
+}
+
+// The next word of `in` as a number: "nan" is NaN; `fallback` when missing or not a number.
+double nextNumber(std::istream& in, double fallback) {
+  std::string v;
+  if (!(in >> v)) return fallback;
+  if (v == "nan") return std::nan("");
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  return end && *end == 0 ? d : fallback;
+}
+
+// The fault commands of the control FIFO (the list atop this file) on the instruments, the bench's world and
+// its camera. Called with MoveFaults::mutex held, from the main loop or (at-move) the table simulator's
+// thread.
+class FaultCommands {
+ public:
+  FaultCommands(std::string control, sim::SimulatedInstruments& instruments, MoveFaults& move_faults,
+                const BenchTruth& bench, sim::SimCamera* camera)
+      : control_(std::move(control)),
+        instruments_(instruments),
+        move_faults_(move_faults),
+        world_(bench.world.get()),
+        moving_(bench.moving.get()),
+        camera_(camera) {}
+
+  // Runs one command line and logs it as a fault, or says why it did not.
+  void run(const std::string& text) {
+    std::istringstream in(text);
+    std::string c;
+    in >> c;
+    Outcome done = c == "at-move" ? scheduleAtMove(in, text) : Outcome::kUnknown;
+    if (done == Outcome::kUnknown) done = tableFault(c);
+    if (done == Outcome::kUnknown) done = stationFault(c, in);
+    if (done == Outcome::kUnknown) done = inclinometerFault(c, in);
+    if (done == Outcome::kUnknown) done = benchFault(c, in);
+    if (done == Outcome::kUnknown) log::warning("sim", control_ + ": unknown command '" + text + "'");
+    if (done == Outcome::kFault) log::info("sim", "fault: " + text);
+  }
+
+ private:
+  // kFault: applied; kLogged: handled and logged already (scheduled, or refused with a warning); kUnknown:
+  // not a command of that group (or one it cannot apply here: a bench command without --bench).
+  enum class Outcome { kFault, kLogged, kUnknown };
+
+  Outcome scheduleAtMove(std::istringstream& in, const std::string& text) {
+    std::uint64_t move = 0;
+    std::string rest;
+    if (!(in >> move) || !std::getline(in >> std::ws, rest) || rest.empty() || move == 0) {
+      log::warning("sim", control_ + ": '" + text + "': at-move wants a move number (1…) and a command");
+      return Outcome::kLogged;
+    }
+    const std::uint64_t done = instruments_.table().moves();
+    if (move <= done) {
+      log::warning("sim", control_ + ": '" + text + "': the table has made " + std::to_string(done) +
+                              " moves already; not scheduled");
+      return Outcome::kLogged;
+    }
+    move_faults_.due.emplace(move, rest);
+    log::info("sim", "scheduled: " + text);
+    return Outcome::kLogged;
+  }
+
+  Outcome tableFault(const std::string& c) {
+    sim::AclTableSimulator& table = instruments_.table();
+    if (c == "interlock-open") {
+      table.holdInterlockOpen(true);
+    } else if (c == "interlock-trip") {
+      table.tripInterlock();
+    } else if (c == "interlock-release") {
+      table.holdInterlockOpen(false);
+    } else {
+      return Outcome::kUnknown;
+    }
+    return Outcome::kFault;
+  }
+
+  Outcome stationFault(const std::string& c, std::istringstream& in) {
+    sim::GeoComSimulator& station = instruments_.totalStation();
+    if (c == "lock-lost") {
+      station.loseLock();
+    } else if (c == "lock-lost-after") {
+      station.loseLockAfter(int(nextNumber(in, 1)));
+    } else if (c == "station-hangup") {
+      station.hangUp(int(nextNumber(in, -1)));
+    } else if (c == "station-back") {
+      station.comeBack();
+    } else if (c == "station-garbled" || c == "station-clean") {
+      station.setGarbled(c == "station-garbled");
+    } else if (c == "station-silent" || c == "station-talk") {
+      station.setSilent(c == "station-silent");
+    } else if (c == "station-knock") {
+      const double dn = nextNumber(in, 0), de = nextNumber(in, 0), dh = nextNumber(in, 0),
+                   turn = nextNumber(in, 0);
+      station.knock(dn * 1e-3, de * 1e-3, dh * 1e-3, turn * 3.14159265358979323846 / 180 / 3600);
+    } else if (c == "station-aim") {
+      std::string prism;
+      in >> prism;
+      if (!station.aimAt(prism)) {
+        log::warning("sim", control_ + ": no reference prism '" + prism + "'");
+        return Outcome::kLogged;
+      }
+    } else {
+      return Outcome::kUnknown;
+    }
+    return Outcome::kFault;
+  }
+
+  Outcome inclinometerFault(const std::string& c, std::istringstream& in) {
+    sim::InclinometerSimulator& inclinometer = instruments_.inclinometer();
+    if (c == "inclinometer-silent" || c == "inclinometer-back") {
+      inclinometer.setSilent(c == "inclinometer-silent");
+    } else if (c == "inclinometer-hangup") {
+      inclinometer.hangUp(int(nextNumber(in, -1)));
+    } else if (c == "inclinometer-plugged") {
+      inclinometer.comeBack();
+    } else if (c == "inclinometer-garbled" || c == "inclinometer-clean") {
+      inclinometer.setGarbled(c == "inclinometer-garbled");
+    } else if (c == "inclinometer-offset") {
+      const double x = nextNumber(in, 0), y = nextNumber(in, 0);
+      inclinometer.setOffsetDeg(x, y);
+    } else {
+      return Outcome::kUnknown;
+    }
+    return Outcome::kFault;
+  }
+
+  // The virtual bench's (--bench): the spot, the station's override (--motion) and the camera.
+  Outcome benchFault(const std::string& c, std::istringstream& in) {
+    if ((c == "spot-hidden" || c == "spot-shown") && world_) {
+      world_->setSpotHidden(c == "spot-hidden");
+    } else if (c == "station-override" && moving_) {
+      const double d = nextNumber(in, std::nan("")), hz = nextNumber(in, std::nan("")),
+                   v = nextNumber(in, std::nan(""));
+      moving_->overrideStation(d, hz, v);
+    } else if (c == "station-normal" && moving_) {
+      moving_->overrideStation(std::nan(""), std::nan(""), std::nan(""));
+    } else if (c == "camera-stop" && camera_) {
+      camera_->stop();
+    } else if (c == "camera-start" && camera_) {
+      if (auto s = camera_->start(); !s) log::error("sim", s.message());
+    } else if (c == "camera-packet-loss" && camera_) {
+      camera_->setPacketLossRatio(nextNumber(in, 0));
+    } else {
+      return Outcome::kUnknown;
+    }
+    return Outcome::kFault;
+  }
+
+  std::string control_;
+  sim::SimulatedInstruments& instruments_;
+  MoveFaults& move_faults_;
+  sim::BenchWorld* world_;
+  sim::MovingBenchWorld* moving_;
+  sim::SimCamera* camera_;
+};
+
+// Runs each whole line the control FIFO holds (the rest waits in `buffer` for its newline), with the move
+// faults' mutex held.
+void runControlLines(const UniqueFd& control, std::string& buffer, std::mutex& mutex, FaultCommands& faults) {
+  char buf[256];
+  ssize_t got;
+  while ((got = ::read(control.get(), buf, sizeof buf)) > 0) buffer.append(buf, size_t(got));
+  for (size_t nl; (nl = buffer.find('\n')) != std::string::npos;) {
+    std::string line(trim(std::string_view(buffer).substr(0, nl)));
+    buffer.erase(0, nl + 1);
+    if (line.empty()) continue;
+    std::lock_guard<std::mutex> lock(mutex);
+    faults.run(line);
+  }
+}
+
+// One line of motion-truth.jsonl: the body's attitude and the prism's position now.
+void writeMotionTruth(std::FILE* out, const sim::MovingBenchWorld& moving) {
+  const MonoNs t = monotonicNowNs();
+  const sim::MotionTruth m = moving.truth(t);
+  std::fprintf(out, "{\"mono_ns\":%lld,\"ypr_deg\":[%.10f,%.10f,%.10f],\"nenh_m\":[%.7f,%.7f,%.7f]}\n",
+               static_cast<long long>(t), m.ypr_deg[0], m.ypr_deg[1], m.ypr_deg[2], m.nenh_m[0], m.nenh_m[1],
+               m.nenh_m[2]);
+  std::fflush(out);
+}
+
 int runDevices(const DevicesArgs& a) {
   sim::DeviceSimConfig config;
   if (!a.config_path.empty()) {
@@ -100,55 +413,12 @@ int runDevices(const DevicesArgs& a) {
     }
     config = *loaded;
   }
-  std::unique_ptr<sim::BenchWorld> world;
-  std::unique_ptr<sim::MovingBenchWorld> moving;
-  std::string truth_path, motion_truth_path;
-  std::FILE* motion_truth = nullptr;
+  BenchTruth bench;
   if (a.bench) {
-    const double k = a.time_scale;
-    for (auto& l : config.table_limits) {
-      l.max_rate_deg_s *= k;
-      l.max_accel_deg_s2 *= k * k;
-      l.ring_tau_s /= k;
-      l.ring_hz *= k;
-    }
-    config.total_station.measurement_latency_ms = scaledMs(config.total_station.measurement_latency_ms, k);
-    config.total_station.fine_adjust_latency_ms = scaledMs(config.total_station.fine_adjust_latency_ms, k);
-    config.total_station.positioning_latency_ms = scaledMs(config.total_station.positioning_latency_ms, k);
-    config.inclinometer.latency_ms = scaledMs(config.inclinometer.latency_ms, k);
-    // Per-seed noise of each instrument, distinct streams.
-    config.total_station.seed = std::uint32_t(a.seed * 3 + 1);
-    config.inclinometer.seed = std::uint32_t(a.seed * 3 + 2);
-    config.total_station.pose_keyed_noise = true;
-    config.inclinometer.pose_keyed_noise = true;
-    sim::BenchConfig bench;
-    bench.seed = a.seed;
-    auto rec = sim::simulateBench(bench);  // for truth.json (the truth, the noise model, the floor)
-    if (!rec) {
-      log::error("sim", rec.message());
-      return 1;
-    }
-    const std::string out = a.out.empty() ? (std::filesystem::temp_directory_path() / ("tsattitude-bench-" + std::to_string(a.seed))).string() : a.out;
-    std::error_code ec;
-    std::filesystem::create_directories(out, ec);
-    truth_path = std::filesystem::absolute(std::filesystem::path(out) / "truth.json").string();
-    if (auto s = writeFileAtomically(truth_path, sim::truthJson(*rec)); !s) {
+    configureForBench(a, config);
+    if (auto s = setUpBench(a, bench); !s) {
       log::error("sim", s.message());
       return 1;
-    }
-    world = std::make_unique<sim::BenchWorld>(bench.truth);
-    if (a.motion) {
-      if (auto s = sim::writeBench(*rec, out); !s) {
-        log::error("sim", s.message());
-        return 1;
-      }
-      moving = std::make_unique<sim::MovingBenchWorld>(*world, a.motion_config, monotonicNowNs());
-      motion_truth_path = std::filesystem::absolute(std::filesystem::path(out) / "motion-truth.jsonl").string();
-      motion_truth = std::fopen(motion_truth_path.c_str(), "w");
-      if (motion_truth == nullptr) {
-        log::error("sim", motion_truth_path + ": cannot write");
-        return 1;
-      }
     }
   }
   struct sigaction sa{};
@@ -156,8 +426,9 @@ int runDevices(const DevicesArgs& a) {
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
   MoveFaults move_faults;  // (before the instruments: their threads, which call it, stop first)
-  sim::SimulatedInstruments instruments(config, moving ? static_cast<const sim::InstrumentWorld*>(moving.get())
-                                                      : static_cast<const sim::InstrumentWorld*>(world.get()));
+  sim::SimulatedInstruments instruments(
+      config, bench.moving ? static_cast<const sim::InstrumentWorld*>(bench.moving.get())
+                           : static_cast<const sim::InstrumentWorld*>(bench.world.get()));
   instruments.table().setMoveHook([&move_faults](std::uint64_t move) {
     std::lock_guard<std::mutex> lock(move_faults.mutex);
     auto [first, last] = move_faults.due.equal_range(move);
@@ -173,201 +444,35 @@ int runDevices(const DevicesArgs& a) {
   }
   std::unique_ptr<sim::SimCamera> camera;
   if (a.bench) {
-    sim::SimCameraConfig cc;
-    cc.width = world->truth().width_px;
-    cc.height = world->truth().height_px;
-    cc.seed = a.seed * 3 + 3;
-    cc.frame_rate_hz = a.camera_fps;  // a pose waits for frames exposed after it settled: less waiting
-    cc.mono16 = true;  // the spot (2e5 e⁻, σ 1.5 px: ≈ 14000 e⁻ at its peak) fits Mono16 at 1 e⁻/DN unsaturated
-    sim::BenchWorld* w = world.get();
-    sim::TableMotion* motion = &instruments.tableMotion();
-    const sim::MovingBenchWorld* mv = moving.get();
-    auto cam = sim::SimCamera::create(cc, [w, motion, mv](MonoNs t) -> std::optional<sim::SpotTruth> {
-      const auto uv = mv ? mv->spot(t) : w->spot(motion->angles(t));
-      if (!uv) return std::nullopt;
-      sim::SpotTruth s;
-      s.u_px = uv->x();
-      s.v_px = uv->y();
-      return s;
-    });
-    if (!cam) {
-      log::error("sim", cam.message());
+    auto started = startBenchCamera(a, bench, instruments);
+    if (!started) {
+      log::error("sim", started.message());
       return 1;
     }
-    camera = std::move(*cam);
-    // The frame's noise: keyed by the pose and the frame's index since the table's profile completed there (runs on
-    // the fake camera's thread only, so the count needs no lock).
-    struct FrameCount {
-      std::uint64_t epoch = ~std::uint64_t{0};
-      std::uint64_t index = 0;
-    };
-    auto count = std::make_shared<FrameCount>();
-    const std::uint64_t seed = a.seed;
-    const std::uint64_t period = std::uint64_t(std::max(0, a.camera_noise_period));
-    camera->setNoiseSeedFunction([motion, count, seed, period](MonoNs t) -> std::optional<std::uint64_t> {
-      const auto d = motion->demand(t);
-      if (d.epoch != count->epoch) count->epoch = d.epoch, count->index = 0;
-      if (!d.complete) return std::nullopt;
-      const std::uint64_t k = count->index++;
-      return sim::poseNoiseKey(seed, d.angles, 3, period > 0 ? k % period : k);
-    });
-    if (auto s = camera->start(); !s) {
-      log::error("sim", s.message());
-      return 1;
-    }
+    camera = std::move(*started);
   }
-  if (a.bench) {
-    auto j = nlohmann::json::parse(instruments.describeJson());
-    j["camera"] = "aravis:" + camera->address();
-    j["camera_serial"] = camera->config().serial;
-    j["truth"] = truth_path;
-    j["time_scale"] = a.time_scale;
-    // When the instruments measure (docs/daemon.md "Timing"): the station and the inclinometer take their reading
-    // when a request arrives; the camera stamps a frame with the host's wall clock as its exposure ends.
-    j["instrument_timing"] = "request";
-    j["camera_clock"] = "realtime";
-    j["camera_marks"] = "exposure_end";
-    j["seed"] = a.seed;
-    if (moving) {
-      j["motion_truth"] = motion_truth_path;
-      j["calibration"] = std::filesystem::absolute(std::filesystem::path(truth_path).parent_path() / "truth-calibration.yaml").string();
-    }
-    std::cout << j.dump() << std::endl;
-  } else {
-    std::cout << instruments.describeJson() << std::endl;
-  }
-  // The control FIFO (opened read-write so that a writer closing it never gives EOF).
+  std::cout << readyLine(a, instruments, camera.get(), bench) << std::endl;
   UniqueFd control;
   std::string control_buffer;
   if (!a.control.empty()) {
-    ::unlink(a.control.c_str());
-    if (::mkfifo(a.control.c_str(), 0600) != 0) {
-      log::error("sim", a.control + ": mkfifo: " + std::strerror(errno));
+    auto opened = openControlFifo(a.control);
+    if (!opened) {
+      log::error("sim", opened.message());
       return 1;
     }
-    control.reset(::open(a.control.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC));
-    if (!control.valid()) {
-      log::error("sim", a.control + ": open: " + std::strerror(errno));
-      return 1;
-    }
+    control = std::move(*opened);
   }
-  auto command = [&](const std::string& text) {
-    std::istringstream in(text);
-    std::string c;
-    in >> c;
-    auto number = [&in](double fallback) {
-      std::string v;
-      if (!(in >> v)) return fallback;
-      if (v == "nan") return std::nan("");
-      char* end = nullptr;
-      const double d = std::strtod(v.c_str(), &end);
-      return end && *end == 0 ? d : fallback;
-    };
-    if (c == "at-move") {
-      std::uint64_t move = 0;
-      std::string rest;
-      if (!(in >> move) || !std::getline(in >> std::ws, rest) || rest.empty() || move == 0) {
-        log::warning("sim", a.control + ": '" + text + "': at-move wants a move number (1…) and a command");
-        return;
-      }
-      const std::uint64_t done = instruments.table().moves();
-      if (move <= done) {
-        log::warning("sim", a.control + ": '" + text + "': the table has made " + std::to_string(done) +
-                                " moves already; not scheduled");
-        return;
-      }
-      move_faults.due.emplace(move, rest);
-      log::info("sim", "scheduled: " + text);
-      return;
-    } else if (c == "lock-lost") {
-      instruments.totalStation().loseLock();
-    } else if (c == "lock-lost-after") {
-      instruments.totalStation().loseLockAfter(int(number(1)));
-    } else if (c == "spot-hidden" && world) {
-      world->setSpotHidden(true);
-    } else if (c == "spot-shown" && world) {
-      world->setSpotHidden(false);
-    } else if (c == "interlock-open") {
-      instruments.table().holdInterlockOpen(true);
-    } else if (c == "interlock-trip") {
-      instruments.table().tripInterlock();
-    } else if (c == "interlock-release") {
-      instruments.table().holdInterlockOpen(false);
-    } else if (c == "inclinometer-silent") {
-      instruments.inclinometer().setSilent(true);
-    } else if (c == "inclinometer-back") {
-      instruments.inclinometer().setSilent(false);
-    } else if (c == "station-hangup") {
-      instruments.totalStation().hangUp(int(number(-1)));
-    } else if (c == "inclinometer-hangup") {
-      instruments.inclinometer().hangUp(int(number(-1)));
-    } else if (c == "station-back") {
-      instruments.totalStation().comeBack();
-    } else if (c == "inclinometer-plugged") {
-      instruments.inclinometer().comeBack();
-    } else if (c == "station-garbled" || c == "station-clean") {
-      instruments.totalStation().setGarbled(c == "station-garbled");
-    } else if (c == "inclinometer-garbled" || c == "inclinometer-clean") {
-      instruments.inclinometer().setGarbled(c == "inclinometer-garbled");
-    } else if (c == "station-silent" || c == "station-talk") {
-      instruments.totalStation().setSilent(c == "station-silent");
-    } else if (c == "inclinometer-offset") {
-      const double x = number(0), y = number(0);
-      instruments.inclinometer().setOffsetDeg(x, y);
-    } else if (c == "station-override" && moving) {
-      const double d = number(std::nan("")), hz = number(std::nan("")), v = number(std::nan(""));
-      moving->overrideStation(d, hz, v);
-    } else if (c == "station-normal" && moving) {
-      moving->overrideStation(std::nan(""), std::nan(""), std::nan(""));
-    } else if (c == "station-knock") {
-      const double dn = number(0), de = number(0), dh = number(0), turn = number(0);
-      instruments.totalStation().knock(dn * 1e-3, de * 1e-3, dh * 1e-3, turn * 3.14159265358979323846 / 180 / 3600);
-    } else if (c == "station-aim") {
-      std::string prism;
-      in >> prism;
-      if (!instruments.totalStation().aimAt(prism)) {
-        log::warning("sim", a.control + ": no reference prism '" + prism + "'");
-        return;
-      }
-    } else if (c == "camera-stop" && camera) {
-      camera->stop();
-    } else if (c == "camera-start" && camera) {
-      if (auto s = camera->start(); !s) log::error("sim", s.message());
-    } else if (c == "camera-packet-loss" && camera) {
-      camera->setPacketLossRatio(number(0));
-    } else {
-      log::warning("sim", a.control + ": unknown command '" + text + "'");
-      return;
-    }
-    log::info("sim", "fault: " + text);
-  };
-  move_faults.run = command;  // (only called for commands scheduled below, so set before any is)
+  FaultCommands faults(a.control, instruments, move_faults, bench, camera.get());
+  // (only called for commands scheduled below, so set before any is)
+  move_faults.run = [&faults](const std::string& text) { faults.run(text); };
   while (!g_stop) {
-    if (control.valid()) {
-      char buf[256];
-      ssize_t got;
-      while ((got = ::read(control.get(), buf, sizeof buf)) > 0) control_buffer.append(buf, size_t(got));
-      for (size_t nl; (nl = control_buffer.find('\n')) != std::string::npos;) {
-        std::string line(trim(std::string_view(control_buffer).substr(0, nl)));
-        control_buffer.erase(0, nl + 1);
-        if (line.empty()) continue;
-        std::lock_guard<std::mutex> lock(move_faults.mutex);
-        command(line);
-      }
-    }
+    if (control.valid()) runControlLines(control, control_buffer, move_faults.mutex, faults);
     ::poll(nullptr, 0, 10);  // the simulators run on their own threads
-    if (motion_truth) {
-      const MonoNs t = monotonicNowNs();
-      const sim::MotionTruth m = moving->truth(t);
-      std::fprintf(motion_truth, "{\"mono_ns\":%lld,\"ypr_deg\":[%.10f,%.10f,%.10f],\"nenh_m\":[%.7f,%.7f,%.7f]}\n",
-                   static_cast<long long>(t), m.ypr_deg[0], m.ypr_deg[1], m.ypr_deg[2], m.nenh_m[0], m.nenh_m[1],
-                   m.nenh_m[2]);
-      std::fflush(motion_truth);
-    }
+    if (bench.motion_truth) writeMotionTruth(bench.motion_truth, *bench.moving);
   }
   if (camera) camera->stop();
   instruments.stop();
-  if (motion_truth) std::fclose(motion_truth);
+  if (bench.motion_truth) std::fclose(bench.motion_truth);
   if (!a.control.empty()) ::unlink(a.control.c_str());
   return 0;
 }

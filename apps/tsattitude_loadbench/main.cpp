@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -97,59 +98,40 @@ class Browser {
   pid_t pid_ = -1;
 };
 
-int run(double seconds, int subscribers, int query_threads, const std::string& source, bool live_view) {
-  const std::string dir = tempDir();
-  std::unique_ptr<SimProcess> sim;
-  std::string config;
-  const std::string http = "http: {enabled: true, port: 0}\n";
-  if (source == "virtual-sensor") {
-    sim = std::make_unique<SimProcess>(dir);
-    if (!sim->ready()) {
-      std::fprintf(stderr, "the virtual sensor did not start:\n%s\n", sim->log().c_str());
-      return 1;
-    }
-    config = sim->daemonConfig(http, "{port: 0, max_clients: 256}");
-  } else {
-    config = "calibration: " + std::string(TSATTITUDE_TEST_DATA_DIR) +
-             "/bench-seed1/truth-calibration.yaml\nsource: synthetic\n"
-             "synthetic: {frame_rate_hz: 100}\nserver: {port: 0, max_clients: 256}\n" + http;
-  }
-  DaemonProcess d(dir, config);
-  if (d.port() <= 0) {
-    std::fprintf(stderr, "tsattituded did not start:\n%s\n", d.log().c_str());
-    return 1;
-  }
-  LineClient control(d.port());
-  waitFor([&] { return (*control.request("pose"))["pose"].is_object(); }, 60);
-  const char* what = source == "virtual-sensor" ? "virtual sensor" : "100 frames/s";
-  std::printf("| phase | frames/s | latency p50 | latency p99 | latency max | daemon CPU (one core) |\n");
-  std::printf("| --- | --- | --- | --- | --- | --- |\n");
-  const Phase idle = measure(d, control, seconds);
-  std::printf("| %s, no subscriber | %.1f | %.0f µs | %.0f µs | %.0f µs | %.1f %% |\n", what, idle.rate_hz,
-              idle.p50_us, idle.p99_us, idle.max_us, 100 * idle.cpu_share);
-  if (live_view) {
-    Browser browser("http://127.0.0.1:" + std::to_string(d.httpPort()) + "/", dir);
-    const bool open = waitFor(
-        [&] {
-          auto s = control.request("status");
-          return s && (*s)["clients"]["http"]["streams"].get<int>() >= 1;
-        },
-        60);
-    if (!open) {
-      std::fprintf(stderr, "headless Chromium did not open the live view (/usr/bin/chromium)\n");
-      return 1;
-    }
-    const auto before = *control.request("status");
-    const Phase page = measure(d, control, seconds);
-    const auto after = *control.request("status");
-    std::printf("| %s, no subscriber, live view open (headless Chromium) | %.1f | %.0f µs | %.0f µs | %.0f µs | %.1f %% |\n",
-                what, page.rate_hz, page.p50_us, page.p99_us, page.max_us, 100 * page.cpu_share);
-    std::printf("\nlive view: %lld HTTP requests in the window (event stream, images), %d stream(s), %lld dropped\n",
-                after["clients"]["http"]["requests"].get<long long>() - before["clients"]["http"]["requests"].get<long long>(),
-                after["clients"]["http"]["streams"].get<int>(), after["clients"]["http"]["dropped"].get<long long>());
-  }
+void printPhase(const char* label, const Phase& p) {
+  std::printf("| %s | %.1f | %.0f µs | %.0f µs | %.0f µs | %.1f %% |\n", label, p.rate_hz, p.p50_us, p.p99_us,
+              p.max_us, 100 * p.cpu_share);
+}
 
-  // Subscribers: each a thread reading its stream and counting gaps in the sequence.
+// Phase 1b: the same window with the live view open in headless Chromium. False when the page never opened.
+bool measureWithLiveView(DaemonProcess& d, LineClient& control, double seconds, const std::string& dir,
+                         const char* what) {
+  Browser browser("http://127.0.0.1:" + std::to_string(d.httpPort()) + "/", dir);
+  const bool open = waitFor(
+      [&] {
+        auto s = control.request("status");
+        return s && (*s)["clients"]["http"]["streams"].get<int>() >= 1;
+      },
+      60);
+  if (!open) {
+    std::fprintf(stderr, "headless Chromium did not open the live view (/usr/bin/chromium)\n");
+    return false;
+  }
+  const auto before = *control.request("status");
+  const Phase page = measure(d, control, seconds);
+  const auto after = *control.request("status");
+  printPhase((std::string(what) + ", no subscriber, live view open (headless Chromium)").c_str(), page);
+  std::printf(
+      "\nlive view: %lld HTTP requests in the window (event stream, images), %d stream(s), %lld dropped\n",
+      after["clients"]["http"]["requests"].get<long long>() -
+          before["clients"]["http"]["requests"].get<long long>(),
+      after["clients"]["http"]["streams"].get<int>(), after["clients"]["http"]["dropped"].get<long long>());
+  return true;
+}
+
+// Phase 2: `subscribers` clients, each a thread reading its stream and counting gaps in the sequence.
+void measureSubscribers(DaemonProcess& d, LineClient& control, double seconds, int subscribers,
+                        const char* what) {
   std::atomic<bool> stop{false};
   std::atomic<long> received{0}, gaps{0};
   std::vector<std::thread> readers;
@@ -174,14 +156,17 @@ int run(double seconds, int subscribers, int query_threads, const std::string& s
   received = 0;
   gaps = 0;
   const Phase subs = measure(d, control, seconds);
-  std::printf("| %s, %d subscribers at full rate | %.1f | %.0f µs | %.0f µs | %.0f µs | %.1f %% |\n", what,
-              subscribers, subs.rate_hz, subs.p50_us, subs.p99_us, subs.max_us, 100 * subs.cpu_share);
+  printPhase((std::string(what) + ", " + std::to_string(subscribers) + " subscribers at full rate").c_str(),
+             subs);
   stop = true;
   for (auto& t : readers) t.join();
   std::printf("\nsubscribers: %ld poses received in the window (%.1f per subscriber per second), %ld missed\n",
               received.load(), received.load() / (seconds * subscribers), gaps.load());
+}
 
-  // Closed-loop pose queries.
+// Phase 3: closed-loop `pose` queries from `query_threads` clients: the rate, the round trip and the daemon's
+// CPU.
+void measureQueries(DaemonProcess& d, double seconds, int query_threads) {
   std::vector<std::vector<double>> rtts(static_cast<size_t>(query_threads));
   std::vector<std::thread> queriers;
   std::atomic<bool> qstop{false};
@@ -207,9 +192,45 @@ int run(double seconds, int subscribers, int query_threads, const std::string& s
   std::vector<double> all;
   for (auto& v : rtts) all.insert(all.end(), v.begin(), v.end());
   std::sort(all.begin(), all.end());
-  auto pct = [&](double q) { return all.empty() ? 0.0 : all[std::min(all.size() - 1, static_cast<size_t>(q * all.size()))]; };
+  auto pct = [&](double q) {
+    return all.empty() ? 0.0 : all[std::min(all.size() - 1, static_cast<size_t>(q * all.size()))];
+  };
   std::printf("pose queries: %d clients, %.0f queries/s, round trip p50 %.0f µs, p99 %.0f µs; daemon CPU %.1f %%\n",
               query_threads, all.size() / wall, pct(0.5), pct(0.99), 100 * qcpu);
+}
+
+int run(double seconds, int subscribers, int query_threads, const std::string& source, bool live_view) {
+  const std::string dir = tempDir();
+  std::unique_ptr<SimProcess> sim;
+  std::string config;
+  const std::string http = "http: {enabled: true, port: 0}\n";
+  if (source == "virtual-sensor") {
+    sim = std::make_unique<SimProcess>(dir);
+    if (!sim->ready()) {
+      std::fprintf(stderr, "the virtual sensor did not start:\n%s\n", sim->log().c_str());
+      return 1;
+    }
+    config = sim->daemonConfig(http, "{port: 0, max_clients: 256}");
+  } else {
+    config = "calibration: " + std::string(TSATTITUDE_TEST_DATA_DIR) +
+             "/bench-seed1/truth-calibration.yaml\nsource: synthetic\n"
+             "synthetic: {frame_rate_hz: 100}\nserver: {port: 0, max_clients: 256}\n" +
+             http;
+  }
+  DaemonProcess d(dir, config);
+  if (d.port() <= 0) {
+    std::fprintf(stderr, "tsattituded did not start:\n%s\n", d.log().c_str());
+    return 1;
+  }
+  LineClient control(d.port());
+  waitFor([&] { return (*control.request("pose"))["pose"].is_object(); }, 60);
+  const char* what = source == "virtual-sensor" ? "virtual sensor" : "100 frames/s";
+  std::printf("| phase | frames/s | latency p50 | latency p99 | latency max | daemon CPU (one core) |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- |\n");
+  printPhase((std::string(what) + ", no subscriber").c_str(), measure(d, control, seconds));
+  if (live_view && !measureWithLiveView(d, control, seconds, dir, what)) return 1;
+  measureSubscribers(d, control, seconds, subscribers, what);
+  measureQueries(d, seconds, query_threads);
   const int rc = d.terminate();
   return rc == 0 ? 0 : 1;
 }
