@@ -298,20 +298,40 @@ class FaultCommands {
     return Outcome::kFault;
   }
 
+  // The words of the faults every device simulator has (SimulatorBase), for one of them.
+  struct LinkWords {
+    const char* silent;
+    const char* talk;
+    const char* hangup;
+    const char* back;
+    const char* garbled;
+    const char* clean;
+  };
+
+  static Outcome linkFault(sim::SimulatorBase& device, const LinkWords& w, const std::string& c,
+                           std::istringstream& in) {
+    if (c == w.silent || c == w.talk) {
+      device.setSilent(c == w.silent);
+    } else if (c == w.hangup) {
+      device.hangUp(int(nextNumber(in, -1)));
+    } else if (c == w.back) {
+      device.comeBack();
+    } else if (c == w.garbled || c == w.clean) {
+      device.setGarbled(c == w.garbled);
+    } else {
+      return Outcome::kUnknown;
+    }
+    return Outcome::kFault;
+  }
+
   Outcome stationFault(const std::string& c, std::istringstream& in) {
+    static const LinkWords kWords{"station-silent", "station-talk",    "station-hangup",
+                                  "station-back",   "station-garbled", "station-clean"};
     sim::GeoComSimulator& station = instruments_.totalStation();
     if (c == "lock-lost") {
       station.loseLock();
     } else if (c == "lock-lost-after") {
       station.loseLockAfter(int(nextNumber(in, 1)));
-    } else if (c == "station-hangup") {
-      station.hangUp(int(nextNumber(in, -1)));
-    } else if (c == "station-back") {
-      station.comeBack();
-    } else if (c == "station-garbled" || c == "station-clean") {
-      station.setGarbled(c == "station-garbled");
-    } else if (c == "station-silent" || c == "station-talk") {
-      station.setSilent(c == "station-silent");
     } else if (c == "station-knock") {
       const double dn = nextNumber(in, 0), de = nextNumber(in, 0), dh = nextNumber(in, 0),
                    turn = nextNumber(in, 0);
@@ -324,28 +344,21 @@ class FaultCommands {
         return Outcome::kLogged;
       }
     } else {
-      return Outcome::kUnknown;
+      return linkFault(station, kWords, c, in);
     }
     return Outcome::kFault;
   }
 
   Outcome inclinometerFault(const std::string& c, std::istringstream& in) {
+    static const LinkWords kWords{"inclinometer-silent",  "inclinometer-back",    "inclinometer-hangup",
+                                  "inclinometer-plugged", "inclinometer-garbled", "inclinometer-clean"};
     sim::InclinometerSimulator& inclinometer = instruments_.inclinometer();
-    if (c == "inclinometer-silent" || c == "inclinometer-back") {
-      inclinometer.setSilent(c == "inclinometer-silent");
-    } else if (c == "inclinometer-hangup") {
-      inclinometer.hangUp(int(nextNumber(in, -1)));
-    } else if (c == "inclinometer-plugged") {
-      inclinometer.comeBack();
-    } else if (c == "inclinometer-garbled" || c == "inclinometer-clean") {
-      inclinometer.setGarbled(c == "inclinometer-garbled");
-    } else if (c == "inclinometer-offset") {
+    if (c == "inclinometer-offset") {
       const double x = nextNumber(in, 0), y = nextNumber(in, 0);
       inclinometer.setOffsetDeg(x, y);
-    } else {
-      return Outcome::kUnknown;
+      return Outcome::kFault;
     }
-    return Outcome::kFault;
+    return linkFault(inclinometer, kWords, c, in);
   }
 
   // The virtual bench's (--bench): the spot, the station's override (--motion) and the camera.
