@@ -7,36 +7,14 @@
 #include "tsattitude/camera/frame_source.h"
 #include "tsattitude/sim/sim_camera.h"
 
+#include "fakes/counting_new.h"
 #include "tsattitude/base/file.h"
 
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
-#include <new>
-
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-namespace {
-thread_local long t_allocations = 0;
-}  // namespace
-
-void* operator new(std::size_t size) {
-  ++t_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  ++t_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tsattitude::camera {
 namespace {
@@ -44,10 +22,10 @@ namespace {
 constexpr MonoNs kSecond = 1'000'000'000;
 
 TEST(CameraAlloc, CountingAllocatorCounts) {
-  const long before = t_allocations;
+  const long before = testing::allocationsOnThisThread();
   auto* p = new int(3);
   delete p;
-  EXPECT_EQ(t_allocations - before, 1);
+  EXPECT_EQ(testing::allocationsOnThisThread() - before, 1);
 }
 
 TEST(CameraAlloc, AravisFramesAllocateNothingInTheSteadyState) {
@@ -70,14 +48,14 @@ TEST(CameraAlloc, AravisFramesAllocateNothingInTheSteadyState) {
     auto warm = (*source)->nextFrame(5 * kSecond);
     ASSERT_TRUE(warm.ok() && warm->valid());
   }
-  const long before = t_allocations;
+  const long before = testing::allocationsOnThisThread();
   int frames = 0;
   for (int i = 0; i < 40 && frames < 20; ++i) {
     auto lease = (*source)->nextFrame(5 * kSecond);
     ASSERT_TRUE(lease.ok());
     if (lease->valid()) ++frames;
   }
-  const long allocations = t_allocations - before;
+  const long allocations = testing::allocationsOnThisThread() - before;
   EXPECT_EQ(frames, 20);
   EXPECT_EQ(allocations, 0) << "allocations on the consumer thread over " << frames << " frames";
 }
@@ -96,12 +74,12 @@ TEST(CameraAlloc, ReplayFramesAllocateNothing) {
   auto source = openFrameSource(config);
   ASSERT_TRUE(source.ok()) << source.message();
   ASSERT_TRUE((*source)->start().ok());
-  const long before = t_allocations;
+  const long before = testing::allocationsOnThisThread();
   for (int i = 0; i < 30; ++i) {
     auto lease = (*source)->nextFrame(kSecond);
     ASSERT_TRUE(lease.ok() && lease->valid());
   }
-  EXPECT_EQ(t_allocations - before, 0);
+  EXPECT_EQ(testing::allocationsOnThisThread() - before, 0);
   source->reset();
   fs::remove_all(dir);
 }

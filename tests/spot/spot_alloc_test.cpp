@@ -2,36 +2,11 @@
 // and runs SpotFinder::find over full frames, tracked ROIs, flagged frames and both word sizes.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "fakes/counting_new.h"
 #include "tsattitude/sim/spot_render.h"
 #include "tsattitude/spot/spot_finder.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// The replacements pair malloc with free; GCC cannot see that operator delete is replaced too.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tsattitude::spot {
 namespace {
@@ -46,10 +21,10 @@ sim::RenderedSpot spotAt(double u, double v, double peak_dn) {
 }
 
 TEST(SpotAlloc, CountingAllocatorCounts) {
-  long before = g_allocations.load();
+  long before = testing::allocationsInProcess();
   auto* p = new std::vector<int>(100);
   delete p;
-  EXPECT_GE(g_allocations.load() - before, 2);  // the vector object and its storage
+  EXPECT_GE(testing::allocationsInProcess() - before, 2);  // the vector object and its storage
 }
 
 TEST(SpotAlloc, SteadyStateFindAllocatesNothing) {
@@ -85,11 +60,11 @@ TEST(SpotAlloc, SteadyStateFindAllocatesNothing) {
   SpotFinder finder(config);
   std::vector<SpotResult> results(frames.size() * 3);
   results.clear();
-  long before = g_allocations.load();
+  long before = testing::allocationsInProcess();
   for (int round = 0; round < 3; ++round) {
     for (const auto& f : frames) results.push_back(finder.find(f.constView()));
   }
-  long allocations = g_allocations.load() - before;
+  long allocations = testing::allocationsInProcess() - before;
   EXPECT_EQ(allocations, 0);
   // The sequence did exercise every path.
   int valid = 0, tracked = 0, flagged = 0;
