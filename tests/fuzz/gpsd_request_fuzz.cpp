@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "server_lines.h"
 #include "tsattitude/daemon/requests.h"
 
 using namespace tsattitude;
@@ -61,16 +62,6 @@ void check(std::string_view line) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string_view all(reinterpret_cast<const char*>(data), size);
-  size_t start = 0;
-  while (start <= all.size()) {
-    size_t nl = all.find('\n', start);
-    if (nl == std::string_view::npos) nl = all.size();
-    std::string_view line = all.substr(start, nl - start);
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    check(line);
-    start = nl + 1;
-  }
-  check(all);
+  fuzz::forEachServerLine(std::string_view(reinterpret_cast<const char*>(data), size), check);
   return 0;
 }
