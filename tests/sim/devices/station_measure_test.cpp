@@ -48,6 +48,16 @@ struct RunResult {
   std::string output;
 };
 
+// The control-point CSV of `prisms` (target height 0), as tsattitude station measure reads it.
+std::string controlCsv(const std::vector<SimReferencePrism>& prisms) {
+  std::string control = "point,north_m,east_m,height_m,target_height_m\n";
+  for (const auto& p : prisms) {
+    control += p.name + "," + std::to_string(p.north_m) + "," + std::to_string(p.east_m) + "," +
+               std::to_string(p.height_m) + ",0\n";
+  }
+  return control;
+}
+
 RunResult run(const std::string& command) {
   RunResult r;
   FILE* p = ::popen(command.c_str(), "r");
@@ -114,12 +124,7 @@ TEST(StationMeasure, MeasureThenSolveFindsTheSimulatorsTrueStation) {
   SimulatedInstruments instruments(config);
   ASSERT_TRUE(instruments.start().ok());
   testing::TempDir dir;
-  std::string control = "point,north_m,east_m,height_m,target_height_m\n";
-  for (const auto& p : setup.prisms) {
-    control += p.name + "," + std::to_string(p.north_m) + "," + std::to_string(p.east_m) + "," +
-               std::to_string(p.height_m) + ",0\n";
-  }
-  ASSERT_TRUE(writeFileAtomically(dir.path() + "/control.csv", control).ok());
+  ASSERT_TRUE(writeFileAtomically(dir.path() + "/control.csv", controlCsv(setup.prisms)).ok());
   // An approximate set-up, off by 0.2 m and 0.2°, as a first guess from the site plan would be.
   formats::StationConfig approx;
   approx.north_m = setup.north_m + 0.2;
@@ -171,9 +176,7 @@ TEST(StationMeasure, APrismATRCannotFindIsSkippedAndNamed) {
   ASSERT_TRUE(instruments.start().ok());
   testing::TempDir dir;
   const auto& setup = config.total_station.setup;
-  std::string control = "point,north_m,east_m,height_m,target_height_m\n";
-  control += "R1," + std::to_string(setup.prisms[0].north_m) + "," + std::to_string(setup.prisms[0].east_m) + "," +
-             std::to_string(setup.prisms[0].height_m) + ",0\n";
+  std::string control = controlCsv({setup.prisms[0]});
   control += "R2,912.2376,1918.1602,49.5,0\n";
   ASSERT_TRUE(writeFileAtomically(dir.path() + "/control.csv", control).ok());
   formats::StationConfig approx;
@@ -199,12 +202,7 @@ TEST(StationMeasure, WithoutASetUpTheOperatorAimsAtTheFirstTwoPoints) {
   SimulatedInstruments instruments(config);
   ASSERT_TRUE(instruments.start().ok());
   testing::TempDir dir;
-  std::string control = "point,north_m,east_m,height_m,target_height_m\n";
-  for (const auto& p : setup.prisms) {
-    control += p.name + "," + std::to_string(p.north_m) + "," + std::to_string(p.east_m) + "," +
-               std::to_string(p.height_m) + ",0\n";
-  }
-  ASSERT_TRUE(writeFileAtomically(dir.path() + "/control.csv", control).ok());
+  ASSERT_TRUE(writeFileAtomically(dir.path() + "/control.csv", controlCsv(setup.prisms)).ok());
   const std::string log = dir.path() + "/measure.log";
   // Everything the child needs is ready before fork: the simulator's threads run, so the child only execs.
   const std::string bin = TSATTITUDE_BIN_DIR "/tsattitude";
