@@ -8,6 +8,7 @@
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
+#include "yaml_load.h"
 #include "yaml_reader.h"
 #include "tsattitude/model/rotation.h"
 
@@ -172,29 +173,6 @@ Result<Calibration> readCalibration(const std::string& path) {
 }
 
 namespace {
-// A YAML double-quoted scalar that reads back as exactly `s`: '"', '\\' and control bytes escaped.
-std::string quoted(const std::string& s) {
-  static const char* kHex = "0123456789abcdef";
-  std::string out = "\"";
-  for (char ch : s) {
-    const unsigned char u = static_cast<unsigned char>(ch);
-    if (ch == '"' || ch == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (ch == '\n') {
-      out += "\\n";
-    } else if (ch == '\t') {
-      out += "\\t";
-    } else if (u < 0x20 || u == 0x7f) {
-      out += "\\x";
-      out += kHex[u >> 4];
-      out += kHex[u & 15];
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
-}
 std::string list(const double* v, int n) {
   std::string s = "[";
   for (int i = 0; i < n; ++i) s += (i ? ", " : "") + formatDouble(v[i]);
@@ -209,8 +187,8 @@ std::string rowMajor(const Eigen::Matrix3d& m) {
 std::string formatCalibration(const Calibration& c) {
   std::ostringstream s;
   s << "format: " << kCalibrationFormat << "\n";
-  if (!c.created.empty()) s << "created: " << quoted(c.created) << "\n";
-  s << "sensor: {serial: " << quoted(c.sensor_serial) << ", camera: " << quoted(c.sensor_camera) << "}\n";
+  if (!c.created.empty()) s << "created: " << yamlQuoted(c.created) << "\n";
+  s << "sensor: {serial: " << yamlQuoted(c.sensor_serial) << ", camera: " << yamlQuoted(c.sensor_camera) << "}\n";
   s << "camera: {ax: " << formatDouble(c.camera.ax) << ", ay: " << formatDouble(c.camera.ay)
     << ", u0: " << formatDouble(c.camera.u0) << ", v0: " << formatDouble(c.camera.v0)
     << ", k1: " << formatDouble(c.camera.k1) << ", k2: " << formatDouble(c.camera.k2) << "}\n";
@@ -235,7 +213,7 @@ std::string formatCalibration(const Calibration& c) {
       s << "  imaging: {count: " << r.count << ", rms_px: " << formatDouble(r.rms_px)
         << ", rms_deg: " << formatDouble(r.rms_deg) << ", rejected: [";
       for (size_t i = 0; i < r.rejected.size(); ++i) {
-        s << (i ? ", " : "") << "{row: " << r.rejected[i].row << ", reason: " << quoted(r.rejected[i].reason) << "}";
+        s << (i ? ", " : "") << "{row: " << r.rejected[i].row << ", reason: " << yamlQuoted(r.rejected[i].reason) << "}";
       }
       s << "]}\n";
     }

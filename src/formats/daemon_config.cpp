@@ -11,6 +11,7 @@
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
 #include "tsattitude/formats/station.h"
+#include "yaml_load.h"
 #include "yaml_reader.h"
 
 namespace tsattitude::formats {
@@ -153,25 +154,6 @@ void stationMap(YamlReader& rd, const YAML::Node& st, StationConfig* out) {
   stationRejected(rd, st["rejected"], &c.rejected);
 }
 
-// A YAML double-quoted scalar that reads back as exactly `s`: '"', '\\' and control bytes escaped.
-std::string quoted(const std::string& s) {
-  static const char* kHex = "0123456789abcdef";
-  std::string out = "\"";
-  for (char ch : s) {
-    const unsigned char u = static_cast<unsigned char>(ch);
-    if (ch == '"' || ch == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (u < 0x20 || u == 0x7f) {
-      out += "\\x";
-      out += kHex[u >> 4];
-      out += kHex[u & 15];
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
-}
 
 }  // namespace
 
@@ -461,17 +443,17 @@ std::string formatStationBlock(const StationConfig& c) {
       << ", hz_zero_azimuth_arcsec: " << formatDouble(c.sigma->hz_zero_azimuth_arcsec) << "}\n";
   }
   if (c.sigma0) s << "  sigma0: " << formatDouble(*c.sigma0) << "\n";
-  if (!c.created.empty()) s << "  created: " << quoted(c.created) << "\n";
+  if (!c.created.empty()) s << "  created: " << yamlQuoted(c.created) << "\n";
   if (!c.control_points.empty()) {
     s << "  control_points:\n";
     for (const auto& p : c.control_points) {
-      s << "    - {point: " << quoted(p.point) << ", north_m: " << formatDouble(p.north_m)
+      s << "    - {point: " << yamlQuoted(p.point) << ", north_m: " << formatDouble(p.north_m)
         << ", east_m: " << formatDouble(p.east_m) << ", height_m: " << formatDouble(p.height_m)
         << ", target_height_m: " << formatDouble(p.target_height_m) << "}\n";
     }
   }
   s << "  rejected: [";
-  for (std::size_t i = 0; i < c.rejected.size(); ++i) s << (i ? ", " : "") << quoted(c.rejected[i]);
+  for (std::size_t i = 0; i < c.rejected.size(); ++i) s << (i ? ", " : "") << yamlQuoted(c.rejected[i]);
   s << "]\n";
   return s.str();
 }

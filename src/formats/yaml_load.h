@@ -25,6 +25,10 @@ struct YamlDepth {
 };
 YamlDepth yamlDepthBound(const std::string& text);
 
+// A YAML double-quoted scalar that reads back as exactly `s` ('"', '\\' and control bytes escaped): the one
+// quoting of the files formats writes (calibration, station block).
+std::string yamlQuoted(const std::string& s);
+
 // The first document of `text`; an error names `source`.
 Result<YAML::Node> loadYaml(const std::string& text, const std::string& source);
 
