@@ -84,7 +84,7 @@ int runPlan(const PlanArgs& a) {
   for (const auto& q : p->poses) {
     std::printf("%s,%g,%g,%g\n", formats::toString(q.step), q.alpha_deg, q.beta_deg, q.gamma_deg);
   }
-  (void)model::kDegPerRad;
+  (void)kDegPerRad;
   return 0;
 }
 

@@ -83,7 +83,7 @@ int runSolve(const SolveArgs& a) {
   std::printf("  ax %.3f ± %.3f  ay %.3f ± %.3f  u0 %.3f ± %.3f  v0 %.3f ± %.3f\n", c.camera.ax, s.ax, c.camera.ay,
               s.ay, c.camera.u0, s.u0, c.camera.v0, s.v0);
   std::printf("  k1 %.5f ± %.5f  k2 %.5f ± %.5f  phi %.5f ± %.5f deg\n", c.camera.k1, s.k1, c.camera.k2, s.k2,
-              c.beam_yaw_rad * model::kDegPerRad, s.beam_yaw_rad * model::kDegPerRad);
+              c.beam_yaw_rad * kDegPerRad, s.beam_yaw_rad * kDegPerRad);
   std::printf("eq 20: %d inclinometer poses, rms %.5f deg per axis\n", c.inclinometer->count, c.inclinometer->rms_deg);
   for (const auto& r : c.imaging->rejected) std::printf("  rejected row %d: %s\n", r.row, r.reason.c_str());
   if (c.predicted_attitude_sigma_deg) {

@@ -38,20 +38,20 @@ int runVerify(const VerifyArgs& a) {
     return 1;
   }
   auto deg3 = [](const Eigen::Vector3d& r) {
-    return nlohmann::json{{"yaw", r.x() * model::kDegPerRad}, {"pitch", r.y() * model::kDegPerRad}, {"roll", r.z() * model::kDegPerRad}};
+    return nlohmann::json{{"yaw", r.x() * kDegPerRad}, {"pitch", r.y() * kDegPerRad}, {"roll", r.z() * kDegPerRad}};
   };
   if (a.json) {
     nlohmann::json poses = nlohmann::json::array();
     for (const auto& p : v->poses) {
-      poses.push_back({{"row", p.row}, {"yaw_dev_deg", p.yaw_dev_rad * model::kDegPerRad},
-                       {"pitch_dev_deg", p.pitch_dev_rad * model::kDegPerRad}, {"roll_dev_deg", p.roll_dev_rad * model::kDegPerRad}});
+      poses.push_back({{"row", p.row}, {"yaw_dev_deg", p.yaw_dev_rad * kDegPerRad},
+                       {"pitch_dev_deg", p.pitch_dev_rad * kDegPerRad}, {"roll_dev_deg", p.roll_dev_rad * kDegPerRad}});
     }
     nlohmann::json skipped = nlohmann::json::array();
     for (const auto& s : v->skipped) skipped.push_back({{"row", s.row}, {"reason", s.reason}});
     nlohmann::json out{{"poses", poses},
                        {"mean_abs_deg", deg3(v->mean_abs_rad)},
                        {"rms_deg", deg3(v->rms_rad)},
-                       {"heading_offset_deg", v->heading_offset_rad * model::kDegPerRad},
+                       {"heading_offset_deg", v->heading_offset_rad * kDegPerRad},
                        {"skipped", skipped}};
     std::cout << out.dump() << "\n";
     return 0;
@@ -60,14 +60,14 @@ int runVerify(const VerifyArgs& a) {
               "roll_dev_deg");
   for (const auto& p : v->poses) {
     std::printf("%5d %9.3f %9.3f %9.3f %12.5f %12.5f %12.5f\n", p.row, p.alpha_deg, p.beta_deg, p.gamma_deg,
-                p.yaw_dev_rad * model::kDegPerRad, p.pitch_dev_rad * model::kDegPerRad, p.roll_dev_rad * model::kDegPerRad);
+                p.yaw_dev_rad * kDegPerRad, p.pitch_dev_rad * kDegPerRad, p.roll_dev_rad * kDegPerRad);
   }
   for (const auto& s : v->skipped) std::printf("row %d skipped: %s\n", s.row, s.reason.c_str());
-  std::printf("mean |deviation| (yaw, pitch, roll): %.5f %.5f %.5f deg over %zu poses\n", v->mean_abs_rad.x() * model::kDegPerRad,
-              v->mean_abs_rad.y() * model::kDegPerRad, v->mean_abs_rad.z() * model::kDegPerRad, v->poses.size());
-  std::printf("rms deviation (yaw, pitch, roll):    %.5f %.5f %.5f deg\n", v->rms_rad.x() * model::kDegPerRad,
-              v->rms_rad.y() * model::kDegPerRad, v->rms_rad.z() * model::kDegPerRad);
-  std::printf("heading offset between station and table base: %.5f deg\n", v->heading_offset_rad * model::kDegPerRad);
+  std::printf("mean |deviation| (yaw, pitch, roll): %.5f %.5f %.5f deg over %zu poses\n", v->mean_abs_rad.x() * kDegPerRad,
+              v->mean_abs_rad.y() * kDegPerRad, v->mean_abs_rad.z() * kDegPerRad, v->poses.size());
+  std::printf("rms deviation (yaw, pitch, roll):    %.5f %.5f %.5f deg\n", v->rms_rad.x() * kDegPerRad,
+              v->rms_rad.y() * kDegPerRad, v->rms_rad.z() * kDegPerRad);
+  std::printf("heading offset between station and table base: %.5f deg\n", v->heading_offset_rad * kDegPerRad);
   return 0;
 }
 

@@ -49,6 +49,7 @@
 #include <mutex>
 
 #include "command.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/log.h"
 #include "tsattitude/base/parse.h"
@@ -335,7 +336,7 @@ class FaultCommands {
     } else if (c == "station-knock") {
       const double dn = nextNumber(in, 0), de = nextNumber(in, 0), dh = nextNumber(in, 0),
                    turn = nextNumber(in, 0);
-      station.knock(dn * 1e-3, de * 1e-3, dh * 1e-3, turn * 3.14159265358979323846 / 180 / 3600);
+      station.knock(dn * 1e-3, de * 1e-3, dh * 1e-3, turn * kRadPerDeg / 3600);
     } else if (c == "station-aim") {
       std::string prism;
       in >> prism;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "command.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/parse.h"
 #include "tsattitude/formats/calibration.h"
 #include "tsattitude/formats/observations.h"
@@ -16,7 +17,6 @@
 namespace tsattitude::cli {
 namespace {
 
-constexpr double kRadToDeg = 57.29577951308232;
 
 struct MeasureOptions {
   std::string calibration;
@@ -45,7 +45,7 @@ int runMeasure(const MeasureOptions& o) {
     const std::string reason = valid ? "" : model::toString(a.status);
     double values[6] = {a.ypr.yaw_rad, a.ypr.pitch_rad, a.ypr.roll_rad, std::sqrt(a.ypr_covariance(0, 0)),
                         std::sqrt(a.ypr_covariance(1, 1)), std::sqrt(a.ypr_covariance(2, 2))};
-    for (double& v : values) v *= kRadToDeg;
+    for (double& v : values) v *= kDegPerRad;
     if (o.json) {
       nlohmann::json j{{"row", row.row}, {"valid", valid}, {"reason", reason}};
       const char* keys[] = {"yaw_deg", "pitch_deg", "roll_deg", "sigma_yaw_deg", "sigma_pitch_deg", "sigma_roll_deg"};

@@ -16,6 +16,7 @@
 
 #include "command.h"
 #include "station_command.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
 #include "tsattitude/formats/daemon_config.h"
@@ -32,9 +33,6 @@ std::vector<CommandSetup>& stationRegistry() {
 // Named, not anonymous: the program is a unity build and its files share translation units.
 namespace station_solve {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadToDeg = 180 / kPi;
-constexpr double kRadToArcsec = kRadToDeg * 3600;
 
 struct SolveOptions {
   std::string control, observations, output;
@@ -63,20 +61,20 @@ nlohmann::json resultJson(const model::ResectionResult& r, double instrument_hei
   j["north_m"] = r.north_m;
   j["east_m"] = r.east_m;
   j["height_m"] = r.height_m;
-  j["hz_zero_azimuth_deg"] = r.hz_zero_azimuth_rad * kRadToDeg;
+  j["hz_zero_azimuth_deg"] = r.hz_zero_azimuth_rad * kDegPerRad;
   j["instrument_height_m"] = instrument_height_m;
   j["sigma"] = {{"north_m", r.sigma_north_m},
                 {"east_m", r.sigma_east_m},
                 {"height_m", r.sigma_height_m},
-                {"hz_zero_azimuth_arcsec", r.sigma_hz_zero_azimuth_rad * kRadToArcsec}};
+                {"hz_zero_azimuth_arcsec", r.sigma_hz_zero_azimuth_rad * kArcsecPerRad}};
   j["sigma0"] = r.sigma0;
   j["dof"] = r.dof;
   j["chi2"] = {{"vtpv", r.vtpv}, {"lower", r.chi2_lower}, {"upper", r.chi2_upper}, {"passed", r.chi2_passed}};
   nlohmann::json residuals = nlohmann::json::array();
   for (const auto& p : r.residuals) {
     residuals.push_back({{"point", p.point},
-                         {"hz_arcsec", p.hz_rad * kRadToArcsec},
-                         {"v_arcsec", p.v_rad * kRadToArcsec},
+                         {"hz_arcsec", p.hz_rad * kArcsecPerRad},
+                         {"v_arcsec", p.v_rad * kArcsecPerRad},
                          {"distance_mm", p.has_distance ? nlohmann::json(p.distance_m * 1000) : nlohmann::json()},
                          {"faces", p.faces},
                          {"w_hz", p.w_hz},
@@ -94,10 +92,10 @@ nlohmann::json resultJson(const model::ResectionResult& r, double instrument_hei
   j["suspect"] = r.suspect.empty() ? nlohmann::json() : nlohmann::json({{"point", r.suspect}, {"w", r.suspect_w}});
   j["one_face"] = r.one_face;
   if (r.two_face_points > 0) {
-    j["collimation_arcsec"] = r.collimation_rad * kRadToArcsec;
-    j["index_arcsec"] = r.index_rad * kRadToArcsec;
-    j["sigma_collimation_arcsec"] = r.sigma_collimation_rad * kRadToArcsec;
-    j["sigma_index_arcsec"] = r.sigma_index_rad * kRadToArcsec;
+    j["collimation_arcsec"] = r.collimation_rad * kArcsecPerRad;
+    j["index_arcsec"] = r.index_rad * kArcsecPerRad;
+    j["sigma_collimation_arcsec"] = r.sigma_collimation_rad * kArcsecPerRad;
+    j["sigma_index_arcsec"] = r.sigma_index_rad * kArcsecPerRad;
   } else {
     j["collimation_arcsec"] = nullptr;
     j["index_arcsec"] = nullptr;
@@ -112,8 +110,8 @@ void printText(const model::ResectionResult& r, double instrument_height_m) {
   std::printf("  east_m               %.4f  ± %.2f mm\n", r.east_m, r.sigma_east_m * 1000);
   std::printf("  height_m             %.4f  ± %.2f mm   (instrument height %.4f m)\n", r.height_m,
               r.sigma_height_m * 1000, instrument_height_m);
-  std::printf("  hz_zero_azimuth_deg  %.7f  ± %.2f″\n", r.hz_zero_azimuth_rad * kRadToDeg,
-              r.sigma_hz_zero_azimuth_rad * kRadToArcsec);
+  std::printf("  hz_zero_azimuth_deg  %.7f  ± %.2f″\n", r.hz_zero_azimuth_rad * kDegPerRad,
+              r.sigma_hz_zero_azimuth_rad * kArcsecPerRad);
   if (r.dof > 0) {
     std::printf("sigma0 %.3f; χ² test: Σpv² %.2f %s [%.2f, %.2f] (dof %d, 5 %%): %s\n", r.sigma0, r.vtpv,
                 r.chi2_passed ? "within" : "outside", r.chi2_lower, r.chi2_upper, r.dof,
@@ -123,8 +121,8 @@ void printText(const model::ResectionResult& r, double instrument_height_m) {
   }
   if (r.two_face_points > 0) {
     std::printf("collimation %.1f″ ± %.1f″, index error %.1f″ ± %.1f″ (from %d two-face points; averaged out)\n",
-                r.collimation_rad * kRadToArcsec, r.sigma_collimation_rad * kRadToArcsec, r.index_rad * kRadToArcsec,
-                r.sigma_index_rad * kRadToArcsec, r.two_face_points);
+                r.collimation_rad * kArcsecPerRad, r.sigma_collimation_rad * kArcsecPerRad, r.index_rad * kArcsecPerRad,
+                r.sigma_index_rad * kArcsecPerRad, r.two_face_points);
   }
   if (!r.one_face.empty()) {
     std::string list;
@@ -138,8 +136,8 @@ void printText(const model::ResectionResult& r, double instrument_height_m) {
       std::snprintf(d, sizeof d, "%.2f", p.distance_m * 1000);
       std::snprintf(wd, sizeof wd, "%.2f", p.w_distance);
     }
-    std::printf("%-10s %5d %9.2f %9.2f %9s %7.2f %7.2f %7s\n", p.point.c_str(), p.faces, p.hz_rad * kRadToArcsec,
-                p.v_rad * kRadToArcsec, d, p.w_hz, p.w_v, wd);
+    std::printf("%-10s %5d %9.2f %9.2f %9s %7.2f %7.2f %7s\n", p.point.c_str(), p.faces, p.hz_rad * kArcsecPerRad,
+                p.v_rad * kArcsecPerRad, d, p.w_hz, p.w_v, wd);
   }
   for (const auto& x : r.rejected) {
     std::printf("rejected %s: |w| = %.1f on %s (does not fit: a disturbed control point?)\n", x.point.c_str(), x.w,
@@ -156,7 +154,7 @@ int runSolve(const SolveOptions& o) {
   auto reduced = model::reduceFaces(formats::faceObservations(*observations));
   if (!reduced) return fail(o.observations + ": " + reduced.message());
   model::ResectionOptions options;
-  options.angle_sigma_rad = o.angle_sigma_arcsec / kRadToArcsec;
+  options.angle_sigma_rad = o.angle_sigma_arcsec / kArcsecPerRad;
   options.distance_sigma_m = o.distance_sigma_mm / 1000;
   options.distance_sigma_ppm = o.distance_sigma_ppm;
   options.instrument_height_m = o.instrument_height_m;
@@ -184,9 +182,9 @@ int runSolve(const SolveOptions& o) {
     st.east_m = r.east_m;
     st.height_m = r.height_m;
     st.instrument_height_m = o.instrument_height_m;
-    st.hz_zero_azimuth_deg = r.hz_zero_azimuth_rad * kRadToDeg;
+    st.hz_zero_azimuth_deg = r.hz_zero_azimuth_rad * kDegPerRad;
     st.sigma = formats::StationSigmaConfig{r.sigma_north_m, r.sigma_east_m, r.sigma_height_m,
-                                           r.sigma_hz_zero_azimuth_rad * kRadToArcsec};
+                                           r.sigma_hz_zero_azimuth_rad * kArcsecPerRad};
     st.sigma0 = r.sigma0;
     st.created = nowUtc();
     for (const auto& p : r.residuals) {

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "station_command.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
 #include "tsattitude/devices/geocom.h"
@@ -29,7 +30,6 @@ namespace tsattitude::cli {
 // Named, not anonymous: the program is a unity build and its files share translation units.
 namespace station_measure {
 
-constexpr double kPi = 3.14159265358979323846;
 
 struct StationMeasureOptions {
   std::string port, control, station, output, points;
@@ -46,8 +46,8 @@ int measureFail(const std::string& message) {
 }
 
 double wrapTwoPi(double a) {
-  a = std::fmod(a, 2 * kPi);
-  return a < 0 ? a + 2 * kPi : a;
+  a = std::fmod(a, kTwoPi);
+  return a < 0 ? a + kTwoPi : a;
 }
 
 Result<std::unique_ptr<serial::ByteTransport>> openStationPort(const StationMeasureOptions& o) {
@@ -131,7 +131,7 @@ Result<Eigen::Vector4d> operatorSetUp(devices::GeoComTotalStation& ts, const for
   if (!solved) return makeError("no approximate set-up from " + rows[0].point + " and " + rows[1].point + ": " + solved.message());
   std::fprintf(stderr, "approximate set-up from %s and %s: N %.3f E %.3f H %.3f, Hz 0 at %.4f deg\n",
                rows[0].point.c_str(), rows[1].point.c_str(), solved->north_m, solved->east_m, solved->height_m,
-               solved->hz_zero_azimuth_rad * 180 / kPi);
+               solved->hz_zero_azimuth_rad * kDegPerRad);
   return Eigen::Vector4d(solved->north_m, solved->east_m, solved->height_m, solved->hz_zero_azimuth_rad);
 }
 
@@ -168,7 +168,7 @@ int runStationMeasure(const StationMeasureOptions& o) {
     auto station = formats::readStationFile(o.station);
     if (!station) return measureFail(station.message());
     set_up = Eigen::Vector4d(station->north_m, station->east_m, station->height_m,
-                             station->hz_zero_azimuth_deg * kPi / 180);
+                             station->hz_zero_azimuth_deg * kRadPerDeg);
     instrument_height_m = station->instrument_height_m;
   } else {
     auto approximate = operatorSetUp(ts, *control, targets, o, opt.incline_mode);
@@ -185,7 +185,7 @@ int runStationMeasure(const StationMeasureOptions& o) {
     for (int face = 1; face <= o.faces && error.empty(); ++face) {
       const double d = predicted.hz_v_d[2];
       auto f = face == 1 ? measureFace(ts, target->point, 1, hz, v, d, o, opt.incline_mode)
-                         : measureFace(ts, target->point, 2, wrapTwoPi(hz + kPi), 2 * kPi - v, d, o, opt.incline_mode);
+                         : measureFace(ts, target->point, 2, wrapTwoPi(hz + kPi), kTwoPi - v, d, o, opt.incline_mode);
       if (f) {
         faces.push_back(*f);
       } else {

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/spot_render.h"
 #include "tsattitude/spot/spot_finder.h"
 
@@ -27,7 +28,7 @@ const RenderBuffer& frame(PixelFormat format) {
     s.u_px = 700.3;
     s.v_px = 480.6;
     s.sigma_u_px = s.sigma_v_px = 1.6;
-    s.amplitude_dn = 150.0 * scale * 2.0 * M_PI * 1.6 * 1.6;
+    s.amplitude_dn = 150.0 * scale * tsattitude::kTwoPi * 1.6 * 1.6;
     tsattitude::sim::RenderNoise noise;
     noise.background_dn = 20.0 * scale;
     noise.read_noise_dn = 1.0 * scale;

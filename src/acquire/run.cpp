@@ -173,7 +173,7 @@ std::string summaryJson(const RunSummary& s) {
   nlohmann::ordered_json mean = nlohmann::ordered_json::array();
   for (int i = 0; i < 3; ++i) {
     mean.push_back(s.verification_mean_abs_rad
-                       ? significant((*s.verification_mean_abs_rad)[i] * model::kDegPerRad, 6)
+                       ? significant((*s.verification_mean_abs_rad)[i] * kDegPerRad, 6)
                        : -1.0);
   }
   j["verification_mean_abs_deg"] = mean;

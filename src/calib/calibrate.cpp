@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/calib/calibrate.h"
 
 #include <Eigen/SVD>
@@ -18,7 +19,6 @@ namespace tsattitude::calib {
 
 namespace {
 
-constexpr double kDegPerRad = 57.29577951308232;
 
 // Fewer accepted spots than this and eq 14 (10 unknowns, 2 residuals a spot) has too little redundancy for a
 // residual variance worth the name: 8 spots give 6 degrees of freedom.
@@ -89,7 +89,6 @@ Result<BenchData> prepareBenchData(const formats::Observations& obs, const Senso
                                   "deviations of eq 12 are measured against it");
   }
   data.reference_row = reference->row;
-  constexpr double kRadPerDeg = 1 / kDegPerRad;
   for (const auto& r : obs.rows) {
     if (r.step == formats::Step::kImaging) {
       if (!r.has_spot) {

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/calib/plan.h"
 
 #include <algorithm>
@@ -10,7 +11,6 @@
 namespace tsattitude::calib {
 
 namespace {
-constexpr double kRadPerDeg = 0.017453292519943295;
 }
 
 std::vector<PlanPose> calibrationPlan(const std::string& name) { return formats::planGrid(name); }

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/calib/report.h"
 
 #include <algorithm>
@@ -12,8 +13,6 @@ namespace tsattitude::calib {
 
 namespace {
 
-constexpr double kDegPerRad = 57.29577951308232;
-constexpr double kArcsecPerRad = kDegPerRad * 3600;
 
 std::string f(double v, int digits) {
   char buf[64];
@@ -67,7 +66,7 @@ std::string histogram(const std::vector<double>& values, double sigma, const std
     ++counts[b];
   }
   const double bin_width = 2 * range / bins;
-  const double peak_density = values.size() * bin_width / (sigma * std::sqrt(2 * M_PI));
+  const double peak_density = values.size() * bin_width / (sigma * std::sqrt(kTwoPi));
   const double ymax = std::max<double>(*std::max_element(counts.begin(), counts.end()), peak_density) * 1.1;
   const double pw = w - left - 10, ph = h - bottom - 10;
   std::ostringstream s;

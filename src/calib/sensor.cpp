@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/calib/sensor.h"
 
 
@@ -11,8 +12,6 @@ namespace tsattitude::calib {
 
 namespace {
 
-constexpr double kRadPerDeg = 0.017453292519943295;
-constexpr double kRadPerArcsec = kRadPerDeg / 3600;
 
 Eigen::Matrix3d paperMounting() {
   Eigen::Matrix3d m;

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/calib/verify.h"
 
 #include "tsattitude/model/fusion.h"
@@ -8,7 +9,6 @@ namespace tsattitude::calib {
 Result<VerificationReport> verifyCalibration(const formats::Calibration& calibration,
                                              const formats::Observations& observations,
                                              const formats::InstrumentNoise& noise) {
-  constexpr double kRadPerDeg = 0.017453292519943295;
   const model::SensorModel sensor = formats::sensorModel(calibration, noise);
   VerificationReport out;
   std::vector<model::VerificationPose> poses;

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/daemon/alignment.h"
 
 #include <cmath>
@@ -92,7 +93,6 @@ AlignedStation alignStation(const SampleBuffer<StationSample>& buffer, MonoNs t,
   }
   // Hz wraps at 2π: interpolate along the shorter way round, then keep it in [0, 2π).
   double hz = a->hz_rad + w * model::wrapAngle(b->hz_rad - a->hz_rad);
-  constexpr double kTwoPi = 6.283185307179586;
   hz = std::fmod(hz, kTwoPi);
   if (hz < 0) hz += kTwoPi;
   r.hz_rad = hz;

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/daemon/live_view.h"
 
 #include <unistd.h>
@@ -16,7 +17,6 @@ namespace tsattitude::daemon {
 
 namespace {
 constexpr const char* kLog = "tsattituded";
-constexpr double kRadToDeg = 57.29577951308232;
 
 std::string dump(const nlohmann::json& j) {
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
@@ -125,8 +125,8 @@ nlohmann::json LiveView::trendPoint(MonoNs now) const {
   for (int i = 0; i < 3; ++i) a.push_back(p->valid ? number(p->body.ypr_deg[i], 7) : nullptr);
   for (int i = 0; i < 3; ++i) a.push_back(p->valid ? number(p->body.position_nenh_m[i], 6) : nullptr);
   const bool inc = p->inclinometer_age_ns >= 0;
-  a.push_back(inc ? number(p->eta_rad * kRadToDeg, 7) : nullptr);
-  a.push_back(inc ? number(p->mu_rad * kRadToDeg, 7) : nullptr);
+  a.push_back(inc ? number(p->eta_rad * kDegPerRad, 7) : nullptr);
+  a.push_back(inc ? number(p->mu_rad * kDegPerRad, 7) : nullptr);
   a.push_back(p->spot_valid ? number(p->u_px, 4) : nullptr);
   a.push_back(p->spot_valid ? number(p->v_px, 4) : nullptr);
   return a;

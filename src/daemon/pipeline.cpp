@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/daemon/pipeline.h"
 
 #include <Eigen/Geometry>
@@ -11,7 +12,6 @@
 namespace tsattitude::daemon {
 
 namespace {
-constexpr double kRadToDeg = 57.29577951308232;
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
@@ -168,8 +168,8 @@ const Pose& Pipeline::process(const SpotSample& spot, std::int64_t utc_ns) {
     return p;
   }
   const Eigen::Vector3d pred2 = predicted_sigma_deg_.cwiseProduct(predicted_sigma_deg_);
-  p.body.ypr_deg = Eigen::Vector3d(a.ypr.yaw_rad, a.ypr.pitch_rad, a.ypr.roll_rad) * kRadToDeg;
-  p.body.ypr_sigma_deg = ((sqrtDiag(a.ypr_covariance) * kRadToDeg).cwiseProduct(sqrtDiag(a.ypr_covariance) * kRadToDeg) +
+  p.body.ypr_deg = Eigen::Vector3d(a.ypr.yaw_rad, a.ypr.pitch_rad, a.ypr.roll_rad) * kDegPerRad;
+  p.body.ypr_sigma_deg = ((sqrtDiag(a.ypr_covariance) * kDegPerRad).cwiseProduct(sqrtDiag(a.ypr_covariance) * kDegPerRad) +
                           pred2)
                              .cwiseSqrt();
   // Timing (docs/math.md "Timing in the σ"): an input whose instant is known to σ_t moves an angle by its rate
@@ -199,7 +199,7 @@ const Pose& Pipeline::process(const SpotSample& spot, std::int64_t utc_ns) {
   if (settings_.machine_from_body) {
     // The calibration's predicted σ is added to the body's angles; the rotation covariance carries it too.
     Eigen::Matrix3d ypr_cov = a.ypr_covariance;
-    ypr_cov.diagonal() += pred2 / (kRadToDeg * kRadToDeg);
+    ypr_cov.diagonal() += pred2 / (kDegPerRad * kDegPerRad);
     const Eigen::Matrix3d e = yprToRotationJacobian(a.ypr.yaw_rad, a.ypr.pitch_rad);
     const Eigen::Matrix3d rot_cov = e * ypr_cov * e.transpose();
     const Eigen::Matrix3d station_from_machine = a.station_from_body * settings_.machine_from_body->transpose();
@@ -207,8 +207,8 @@ const Pose& Pipeline::process(const SpotSample& spot, std::int64_t utc_ns) {
     Eigen::Matrix3d mcov;
     if (model::yawPitchRollCovariance(mypr, rot_cov, &mcov)) {
       p.has_machine = true;
-      p.machine.ypr_deg = Eigen::Vector3d(mypr.yaw_rad, mypr.pitch_rad, mypr.roll_rad) * kRadToDeg;
-      p.machine.ypr_sigma_deg = sqrtDiag(mcov) * kRadToDeg;
+      p.machine.ypr_deg = Eigen::Vector3d(mypr.yaw_rad, mypr.pitch_rad, mypr.roll_rad) * kDegPerRad;
+      p.machine.ypr_sigma_deg = sqrtDiag(mcov) * kDegPerRad;
       const Eigen::Vector3d arm = a.station_from_body * settings_.lever_arm_in_body_m;
       p.machine.position_nenh_m = p.body.position_nenh_m + arm;
       const Eigen::Matrix3d s = skew(arm);

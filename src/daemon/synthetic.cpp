@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/daemon/synthetic.h"
 
 #include <cmath>
@@ -10,9 +11,6 @@
 namespace tsattitude::daemon {
 
 namespace {
-constexpr double kDegToRad = 0.017453292519943295;
-constexpr double kTwoPi = 6.283185307179586;
-constexpr double kArcsecToRad = kDegToRad / 3600;
 // Phases that keep the six motions from moving in step.
 constexpr double kPhase[6] = {0.0, 2.1, 4.2, 1.0, 3.1, 5.2};
 }  // namespace
@@ -25,7 +23,7 @@ SyntheticSensor::SyntheticSensor(const formats::SyntheticConfig& config, const f
   const Eigen::Vector3d rel = config_.prism_nenh_m - instrumentNenh();
   const double azimuth = std::atan2(rel.y(), rel.x());
   const double elevation = std::atan2(rel.z(), std::hypot(rel.x(), rel.y()));
-  base_ypr_rad_ = Eigen::Vector3d(azimuth, -elevation, 0) + config_.attitude_offset_deg * kDegToRad;
+  base_ypr_rad_ = Eigen::Vector3d(azimuth, -elevation, 0) + config_.attitude_offset_deg * kRadPerDeg;
 }
 
 Eigen::Vector3d SyntheticSensor::instrumentNenh() const {
@@ -36,7 +34,7 @@ SyntheticTruth SyntheticSensor::truthAt(MonoNs t_ns) const {
   const double phase = kTwoPi * (static_cast<double>(t_ns) * 1e-9) / config_.motion_period_s;
   SyntheticTruth t;
   for (int i = 0; i < 3; ++i) {
-    t.ypr_rad[i] = base_ypr_rad_[i] + config_.motion_amplitude_deg * kDegToRad * std::sin(phase + kPhase[i]);
+    t.ypr_rad[i] = base_ypr_rad_[i] + config_.motion_amplitude_deg * kRadPerDeg * std::sin(phase + kPhase[i]);
     t.prism_nenh_m[i] = config_.prism_nenh_m[i] + config_.motion_amplitude_m * std::sin(phase + kPhase[3 + i]);
   }
   t.station_from_body = model::tableFromBase(t.ypr_rad[0], t.ypr_rad[1], t.ypr_rad[2]).transpose();
@@ -86,7 +84,7 @@ InclinometerSample SyntheticSensor::inclinometerAt(MonoNs t_ns, std::mt19937_64&
   const Eigen::Matrix3d station_from_camera = truth.station_from_body * model_.camera_from_table.transpose();
   const Eigen::Vector3d up_in_inclinometer =
       model_.camera_from_inclinometer.transpose() * station_from_camera.transpose() * Eigen::Vector3d::UnitZ();
-  std::normal_distribution<double> n(0.0, noise_.inclinometer_sigma_deg * kDegToRad);
+  std::normal_distribution<double> n(0.0, noise_.inclinometer_sigma_deg * kRadPerDeg);
   InclinometerSample s;
   s.t_ns = t_ns;
   s.eta_rad = std::asin(up_in_inclinometer.x()) + n(rng);
@@ -99,11 +97,11 @@ StationSample SyntheticSensor::stationAt(MonoNs t_ns, std::mt19937_64& rng) cons
   const SyntheticTruth truth = truthAt(t_ns);
   const Eigen::Vector3d rel = truth.prism_nenh_m - instrumentNenh();
   const double d = rel.norm();
-  std::normal_distribution<double> na(0.0, noise_.station_angle_sigma_arcsec * kArcsecToRad);
+  std::normal_distribution<double> na(0.0, noise_.station_angle_sigma_arcsec * kRadPerArcsec);
   std::normal_distribution<double> nd(0.0, noise_.distance_sigma_mm * 1e-3 + noise_.distance_sigma_ppm * 1e-6 * d);
   StationSample s;
   s.t_ns = t_ns;
-  double hz = std::atan2(rel.y(), rel.x()) - station_.hz_zero_azimuth_deg * kDegToRad + na(rng);
+  double hz = std::atan2(rel.y(), rel.x()) - station_.hz_zero_azimuth_deg * kRadPerDeg + na(rng);
   hz = std::fmod(hz, kTwoPi);
   if (hz < 0) hz += kTwoPi;
   s.hz_rad = hz;

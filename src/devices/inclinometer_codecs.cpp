@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/devices/inclinometer_codecs.h"
 
 #include <cctype>
@@ -9,12 +10,11 @@
 namespace tsattitude::devices {
 
 namespace {
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 Result<double> angleRad(std::string_view value, std::string_view unit) {
   auto v = parseDouble(value);
   if (!v || !std::isfinite(*v)) return makeError("'" + std::string(value.substr(0, 24)) + "' is not a number");
-  if (unit == "D") return *v * kDegToRad;
+  if (unit == "D") return *v * kRadPerDeg;
   if (unit == "M") return *v * 1e-6;
   return makeError("unit '" + std::string(unit.substr(0, 8)) + "' is neither D nor M");
 }
@@ -192,8 +192,8 @@ Bcd68Parse parseBcd68Frame(const std::uint8_t* frame, std::size_t size) {
     out.error = !x ? x.message() : !y ? y.message() : t.message();
     return out;
   }
-  out.reading.x_rad = *x * kDegToRad;
-  out.reading.y_rad = *y * kDegToRad;
+  out.reading.x_rad = *x * kRadPerDeg;
+  out.reading.y_rad = *y * kRadPerDeg;
   out.reading.temperature_c = *t;
   out.reading.has_temperature = true;
   out.status = Bcd68Status::kOk;

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/formats/calibration.h"
 
 #include <Eigen/LU>
@@ -16,7 +17,6 @@ namespace tsattitude::formats {
 
 namespace {
 
-constexpr double kRadToDeg = 57.29577951308232;
 constexpr YamlWording kWording{"unknown field", "expected a number"};
 
 // A required number, at least `min`.
@@ -242,7 +242,7 @@ model::SensorModel sensorModel(const Calibration& c, const InstrumentNoise& nois
   const double spot_sigma_px = (c.imaging && c.imaging->rms_px > 0) ? c.imaging->rms_px / std::sqrt(2.0)
                                                                       : noise.spot_sigma_px;
   m.sigma_beam_rad = model::beamSigmaRad(c.camera, spot_sigma_px, noise.station_sigma_rad);
-  m.sigma_up_rad = (c.inclinometer && c.inclinometer->rms_deg > 0) ? c.inclinometer->rms_deg / kRadToDeg
+  m.sigma_up_rad = (c.inclinometer && c.inclinometer->rms_deg > 0) ? c.inclinometer->rms_deg / kDegPerRad
                                                                   : noise.inclinometer_sigma_rad;
   m.inclinometer_range_rad = noise.inclinometer_range_rad;
   // Weights follow the calibration's own residuals. A file without them (a truth or hand-made file) says nothing

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/formats/station.h"
 
 #include <cmath>
@@ -13,7 +14,6 @@ namespace tsattitude::formats {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::string where(const std::string& source, int line) { return csvWhere(source, line); }
 std::string column(size_t i, const std::vector<std::string>& header) { return csvColumn(i, header); }
@@ -99,12 +99,12 @@ Result<StationObservationFile> parseStationObservations(const std::string& text,
         if (!hz) return hz.error();
         auto v = number(source, line, 3, f, h);
         if (!v) return v.error();
-        if (*hz < -2 * kPi || *hz > 4 * kPi) {
+        if (*hz < -kTwoPi || *hz > 4 * kPi) {
           return makeError(where(source, line) + column(2, h) + ": " + std::string(f[2]) +
                            " is not a direction in radians");
         }
         const bool face1 = o.face == 1;
-        if (face1 ? !(*v > 0 && *v < kPi) : !(*v > kPi && *v < 2 * kPi)) {
+        if (face1 ? !(*v > 0 && *v < kPi) : !(*v > kPi && *v < kTwoPi)) {
           return makeError(where(source, line) + column(3, h) + ": " + std::string(f[3]) + " is outside face " +
                            std::to_string(o.face) + "'s half circle " + (face1 ? "(0, π)" : "(π, 2π)") +
                            " (the face column wrong?)");

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/model/beam.h"
 
 namespace tsattitude::model {
@@ -8,9 +9,8 @@ Eigen::Vector3d beamInStation(double hz_rad, double v_rad) {
 }
 
 double wrapAngle(double a) {
-  constexpr double kPi = 3.14159265358979323846;
-  double w = std::remainder(a, 2 * kPi);  // in [−π, π]
-  if (w <= -kPi) w += 2 * kPi;
+  double w = std::remainder(a, kTwoPi);  // in [−π, π]
+  if (w <= -kPi) w += kTwoPi;
   return w;
 }
 

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/model/reference_check.h"
 
 #include <Eigen/Cholesky>
@@ -10,12 +11,10 @@ namespace tsattitude::model {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadToArcsec = 180 / kPi * 3600;
 
 double wrapPi(double a) {
-  a = std::remainder(a, 2 * kPi);
-  return a <= -kPi ? a + 2 * kPi : a;
+  a = std::remainder(a, kTwoPi);
+  return a <= -kPi ? a + kTwoPi : a;
 }
 
 std::string describe(const char* what, double value, double limit, const char* unit) {
@@ -73,8 +72,8 @@ ReferenceCheckResult checkReferences(const Eigen::Vector4d& station, const Contr
         c.why = b;
       }
     };
-    test("ΔHz", c.dhz_rad, c.sigma_hz_rad, o.hz_tolerance_rad, kRadToArcsec, "″");
-    test("ΔV", c.dv_rad, c.sigma_v_rad, o.v_tolerance_rad, kRadToArcsec, "″");
+    test("ΔHz", c.dhz_rad, c.sigma_hz_rad, o.hz_tolerance_rad, kArcsecPerRad, "″");
+    test("ΔV", c.dv_rad, c.sigma_v_rad, o.v_tolerance_rad, kArcsecPerRad, "″");
     if (obs.has_distance) test("Δd", c.dd_m, c.sigma_d_m, o.distance_tolerance_m, 1000, " mm");
     out.passed = out.passed && c.passed;
     for (int k = 0; k < (obs.has_distance ? 3 : 2); ++k) {

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/model/resection.h"
 
 #include <Eigen/Cholesky>
@@ -11,8 +12,6 @@ namespace tsattitude::model {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kTwoPi = 2 * kPi;
 
 double wrapPi(double a) {
   a = std::remainder(a, kTwoPi);

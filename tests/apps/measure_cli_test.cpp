@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "fakes/run_command.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/formats/observations.h"
 #include "tsattitude/model/verification.h"
@@ -19,7 +20,6 @@ namespace {
 using testing::binary;
 using testing::runCommand;
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
 const std::string kData = TSATTITUDE_TEST_DATA_DIR;
 
 std::string measureCommand(const std::string& set, const std::string& input, bool json) {
@@ -53,15 +53,15 @@ TEST_P(MeasureFloor, MeanDeviationsMatchTheRecordedFloor) {
     const auto& r = observations->rows[i];
     // station_from_body from the printed yaw, pitch, roll (the inverse of eq 10 on body_from_station).
     const Eigen::Matrix3d station_from_body =
-        model::tableFromBase(j["yaw_deg"].get<double>() * kDeg, j["pitch_deg"].get<double>() * kDeg,
-                             j["roll_deg"].get<double>() * kDeg)
+        model::tableFromBase(j["yaw_deg"].get<double>() * kRadPerDeg, j["pitch_deg"].get<double>() * kRadPerDeg,
+                             j["roll_deg"].get<double>() * kRadPerDeg)
             .transpose();
-    poses.push_back({{r.alpha_deg * kDeg, r.beta_deg * kDeg, r.gamma_deg * kDeg}, station_from_body});
+    poses.push_back({{r.alpha_deg * kRadPerDeg, r.beta_deg * kRadPerDeg, r.gamma_deg * kRadPerDeg}, station_from_body});
   }
   const auto result = model::verify(poses, Eigen::Matrix3d::Identity());
   const auto truth = nlohmann::json::parse(*readFile(kData + "/" + set + "/truth.json"));
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR(result.mean_abs_rad[k] / kDeg, truth["floor_deg"][k].get<double>(), 1e-6) << "axis " << k;
+    EXPECT_NEAR(result.mean_abs_rad[k] / kRadPerDeg, truth["floor_deg"][k].get<double>(), 1e-6) << "axis " << k;
   }
 }
 

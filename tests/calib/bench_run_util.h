@@ -18,6 +18,7 @@
 #include <sstream>
 #include <string>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/calib/journal.h"
 #include "tsattitude/calib/verify.h"
 #include "tsattitude/formats/calibration.h"
@@ -123,12 +124,11 @@ inline void expectVerificationWithinFloor(const nlohmann::json& j) {
   ASSERT_TRUE(got.ok()) << got.message();
   ASSERT_TRUE(floor.ok()) << floor.message();
   EXPECT_GE(got->poses.size(), 20u);
-  constexpr double kDeg = 57.29577951308232;
   const char* axis[] = {"yaw", "pitch", "roll"};
   for (int i = 0; i < 3; ++i) {
     std::printf("  verification %-5s mean|dev| %.5f deg  floor %.5f deg  ratio %.3f   rms %.5f  floor rms %.5f deg\n",
-                axis[i], got->mean_abs_rad[i] * kDeg, floor->mean_abs_rad[i] * kDeg,
-                got->mean_abs_rad[i] / floor->mean_abs_rad[i], got->rms_rad[i] * kDeg, floor->rms_rad[i] * kDeg);
+                axis[i], got->mean_abs_rad[i] * tsattitude::kDegPerRad, floor->mean_abs_rad[i] * tsattitude::kDegPerRad,
+                got->mean_abs_rad[i] / floor->mean_abs_rad[i], got->rms_rad[i] * tsattitude::kDegPerRad, floor->rms_rad[i] * tsattitude::kDegPerRad);
     EXPECT_LE(got->mean_abs_rad[i], 1.2 * floor->mean_abs_rad[i]) << axis[i];
   }
 }

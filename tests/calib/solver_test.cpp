@@ -6,6 +6,7 @@
 #include <set>
 
 #include "test_data.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/calib/calibrate.h"
 #include "tsattitude/calib/verify.h"
 #include "tsattitude/formats/observations.h"
@@ -84,7 +85,7 @@ Eigen::Vector3d meanDeviationDeg(const std::string& set, const formats::Calibrat
   auto v = verifyCalibration(cal, *vobs);
   EXPECT_TRUE(v.ok()) << v.message();
   EXPECT_EQ(v->poses.size(), 27u);
-  return v->mean_abs_rad * 57.29577951308232;
+  return v->mean_abs_rad * kDegPerRad;
 }
 
 Eigen::Vector3d floorDeg(const std::string& set) {
@@ -259,7 +260,7 @@ TEST(CalibSolver, TooFewInclinometerPoses) {
 TEST(CalibSolver, PredictedAttitudeSigmaFollowsTheCovariance) {
   const CalibrationSolution sol = solveSet("bench-seed1", false);
   ASSERT_TRUE(sol.calibration.predicted_attitude_sigma_deg.has_value());
-  const Eigen::Vector3d p = *sol.calibration.predicted_attitude_sigma_deg / 57.29577951308232;
+  const Eigen::Vector3d p = *sol.calibration.predicted_attitude_sigma_deg / kDegPerRad;
   const Eigen::Vector3d sr = sol.calibration.sigma->camera_from_table_rad;
   EXPECT_GT(p.x(), 0.5 * sr.y());
   EXPECT_LT(p.x(), 2.0 * std::hypot(sr.x(), sr.y()));

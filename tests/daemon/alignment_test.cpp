@@ -5,13 +5,13 @@
 #include <cmath>
 
 #include "fakes/fake_clock.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/daemon/alignment.h"
 
 namespace tsattitude::daemon {
 namespace {
 
 constexpr MonoNs kMs = 1'000'000;
-constexpr double kTwoPi = 6.283185307179586;
 
 TEST(AlignmentTest, InterpolatesBetweenBracketingSamples) {
   testing::FakeClock clock;

@@ -14,6 +14,7 @@
 
 #include "daemon/daemon_harness.h"
 #include "fakes/run_command.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/daemon/synthetic.h"
 #include "tsattitude/formats/calibration.h"
 #include "tsattitude/formats/daemon_config.h"
@@ -22,7 +23,6 @@
 namespace tsattitude::testing {
 namespace {
 
-constexpr double kRadToDeg = 57.29577951308232;
 const std::string kCalibration = std::string(TSATTITUDE_TEST_DATA_DIR) + "/bench-seed1/truth-calibration.yaml";
 const std::string kCalibration2 = std::string(TSATTITUDE_TEST_DATA_DIR) + "/bench-seed2/truth-calibration.yaml";
 
@@ -292,7 +292,7 @@ TEST_F(DaemonProcessTest, ServedPoseMatchesTheSyntheticTruthWithinItsSigma) {
     for (int i = 0; i < 3; ++i) {
       const double est = pose["body"]["attitude_deg"][axes[i]].get<double>();
       const double sigma = pose["body"]["attitude_sigma_deg"][axes[i]].get<double>();
-      const double err = model::wrapAngle((est - t.ypr_rad[i] * kRadToDeg) / kRadToDeg) * kRadToDeg;
+      const double err = model::wrapAngle((est - t.ypr_rad[i] * kDegPerRad) / kDegPerRad) * kDegPerRad;
       sum2[i] += (err / sigma) * (err / sigma);
     }
     const char* pos[3] = {"n", "e", "h"};
@@ -388,13 +388,13 @@ void checkAtt(const daemon::SyntheticSensor& truth, const nlohmann::json& att, c
   const std::int64_t offset = wallNowNs() - monotonicNowNs();
   const MonoNs t = parseIsoUtc(att["time"].get<std::string>()) - offset;
   const daemon::SyntheticTruth tr = truth.truthAt(t);
-  double yaw = std::fmod(tr.ypr_rad[0] * kRadToDeg, 360.0);
+  double yaw = std::fmod(tr.ypr_rad[0] * kDegPerRad, 360.0);
   if (yaw < 0) yaw += 360;
   // gpsd's format rounds to 0.001° (0.01° for yaw); 5σ plus the rounding.
   EXPECT_NEAR(att["heading"].get<double>(), yaw, 5 * sigma_deg["yaw"].get<double>() + 0.0005) << att.dump();
   EXPECT_NEAR(att["yaw"].get<double>(), yaw, 5 * sigma_deg["yaw"].get<double>() + 0.005) << att.dump();
-  EXPECT_NEAR(att["pitch"].get<double>(), tr.ypr_rad[1] * kRadToDeg, 5 * sigma_deg["pitch"].get<double>() + 0.0005);
-  EXPECT_NEAR(att["roll"].get<double>(), tr.ypr_rad[2] * kRadToDeg, 5 * sigma_deg["roll"].get<double>() + 0.0005);
+  EXPECT_NEAR(att["pitch"].get<double>(), tr.ypr_rad[1] * kDegPerRad, 5 * sigma_deg["pitch"].get<double>() + 0.0005);
+  EXPECT_NEAR(att["roll"].get<double>(), tr.ypr_rad[2] * kDegPerRad, 5 * sigma_deg["roll"].get<double>() + 0.0005);
 }
 
 TEST_F(DaemonProcessTest, GpspipeReadsAttReports) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/daemon/pipeline.h"
 #include "tsattitude/daemon/synthetic.h"
 #include "tsattitude/formats/calibration.h"
@@ -15,7 +16,6 @@
 namespace tsattitude::daemon {
 namespace {
 
-constexpr double kRadToDeg = 57.29577951308232;
 constexpr MonoNs kPipeMs = 1'000'000;
 
 struct Fixture {
@@ -46,7 +46,7 @@ struct Fixture {
     PipelineSettings s;
     s.station_nenh_m = {station.north_m, station.east_m, station.height_m};
     s.instrument_height_m = station.instrument_height_m;
-    s.hz_zero_azimuth_rad = station.hz_zero_azimuth_deg / kRadToDeg;
+    s.hz_zero_azimuth_rad = station.hz_zero_azimuth_deg / kDegPerRad;
     return s;
   }
 };
@@ -68,7 +68,7 @@ TEST(PipelineTest, NoiseFreeSamplesGiveTheTruthBack) {
   EXPECT_TRUE(pose.station_interpolated);
   const SyntheticTruth truth = sensor.truthAt(t);
   // The slow motion (0.05° over 60 s) is linear to 1e-9 rad over 20 ms, so interpolation adds nothing visible.
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(pose.body.ypr_deg[i], truth.ypr_rad[i] * kRadToDeg, 1e-7) << i;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(pose.body.ypr_deg[i], truth.ypr_rad[i] * kDegPerRad, 1e-7) << i;
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(pose.body.position_nenh_m[i], truth.prism_nenh_m[i], 1e-7) << i;
   EXPECT_EQ(pose.seq, 1u);
   EXPECT_EQ(p.process(sensor.spotAt(t + 10 * kPipeMs, 2, rng), 0).seq, 2u);
@@ -123,9 +123,9 @@ TEST(PipelineTest, MachineFrameFollowsTheMountingRotation) {
   const SyntheticTruth truth = sensor.truthAt(t);
   const Eigen::Matrix3d station_from_machine = truth.station_from_body * s.machine_from_body->transpose();
   const model::YawPitchRoll m = model::yawPitchRoll(station_from_machine);
-  EXPECT_NEAR(pose.machine.ypr_deg[0], m.yaw_rad * kRadToDeg, 1e-6);
-  EXPECT_NEAR(pose.machine.ypr_deg[1], m.pitch_rad * kRadToDeg, 1e-6);
-  EXPECT_NEAR(pose.machine.ypr_deg[2], m.roll_rad * kRadToDeg, 1e-6);
+  EXPECT_NEAR(pose.machine.ypr_deg[0], m.yaw_rad * kDegPerRad, 1e-6);
+  EXPECT_NEAR(pose.machine.ypr_deg[1], m.pitch_rad * kDegPerRad, 1e-6);
+  EXPECT_NEAR(pose.machine.ypr_deg[2], m.roll_rad * kDegPerRad, 1e-6);
   const Eigen::Vector3d point = truth.prism_nenh_m + truth.station_from_body * s.lever_arm_in_body_m;
   EXPECT_NEAR((pose.machine.position_nenh_m - point).norm(), 0, 1e-6);
 }
@@ -192,7 +192,7 @@ TEST(PipelineTest, TheStationStatesFlagThePoses) {
   EXPECT_EQ(flagged.flags, std::uint32_t(kFlagStationMoved));
   p.setStationState(false, false, true);
   p.setStation(Eigen::Vector3d(f.station.north_m + 0.003, f.station.east_m, f.station.height_m),
-               f.station.instrument_height_m, f.station.hz_zero_azimuth_deg / kRadToDeg);
+               f.station.instrument_height_m, f.station.hz_zero_azimuth_deg / kDegPerRad);
   const Pose reset = at(4);
   ASSERT_TRUE(reset.valid);
   EXPECT_NEAR(reset.body.position_nenh_m[0], sensor.truthAt(t0 + 130 * kPipeMs).prism_nenh_m[0] + 0.003, 1e-6);

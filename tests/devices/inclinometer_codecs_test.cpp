@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/devices/inclinometer_codecs.h"
 
 #include <gtest/gtest.h>
@@ -11,13 +12,12 @@
 namespace tsattitude::devices {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 TEST(JewellAscii, SimExampleFromTheManual) {
   JewellParse p = parseJewellLine("$-00.920,-00.210,030.045,N1212");
   ASSERT_EQ(p.kind, JewellLineKind::kReading) << p.error;
-  EXPECT_DOUBLE_EQ(p.reading.x_rad, -0.920 * kDeg);
-  EXPECT_DOUBLE_EQ(p.reading.y_rad, -0.210 * kDeg);
+  EXPECT_DOUBLE_EQ(p.reading.x_rad, -0.920 * kRadPerDeg);
+  EXPECT_DOUBLE_EQ(p.reading.y_rad, -0.210 * kRadPerDeg);
   EXPECT_DOUBLE_EQ(p.reading.temperature_c, 30.045);
   EXPECT_EQ(p.reading.serial, "N1212");
 }
@@ -27,19 +27,19 @@ TEST(JewellAscii, XdrExampleChecksumAndBothAxisReadings) {
   EXPECT_EQ(nmeaChecksum("YXXDR,A,-00.920,D,N,A,-00.210,D,E,C,030.045,C,T-N1212"), "57");
   JewellParse y_first = parseJewellLine(line, XdrOrder::kYFirst);  // B's format line: Y (N) first
   ASSERT_EQ(y_first.kind, JewellLineKind::kReading) << y_first.error;
-  EXPECT_DOUBLE_EQ(y_first.reading.y_rad, -0.920 * kDeg);
-  EXPECT_DOUBLE_EQ(y_first.reading.x_rad, -0.210 * kDeg);
+  EXPECT_DOUBLE_EQ(y_first.reading.y_rad, -0.920 * kRadPerDeg);
+  EXPECT_DOUBLE_EQ(y_first.reading.x_rad, -0.210 * kRadPerDeg);
   JewellParse x_first = parseJewellLine(line, XdrOrder::kXFirst);  // B's example read like the SIM example
   ASSERT_EQ(x_first.kind, JewellLineKind::kReading);
-  EXPECT_DOUBLE_EQ(x_first.reading.x_rad, -0.920 * kDeg);
-  EXPECT_DOUBLE_EQ(x_first.reading.y_rad, -0.210 * kDeg);
+  EXPECT_DOUBLE_EQ(x_first.reading.x_rad, -0.920 * kRadPerDeg);
+  EXPECT_DOUBLE_EQ(x_first.reading.y_rad, -0.210 * kRadPerDeg);
   EXPECT_EQ(x_first.reading.serial, "N1212");
   // Format and parse agree in both orders.
   for (XdrOrder o : {XdrOrder::kYFirst, XdrOrder::kXFirst}) {
     JewellParse back = parseJewellLine(formatJewellXdr(1.5, -2.25, 21.0, "S9", o), o);
     ASSERT_EQ(back.kind, JewellLineKind::kReading);
-    EXPECT_NEAR(back.reading.x_rad, 1.5 * kDeg, 1e-12);
-    EXPECT_NEAR(back.reading.y_rad, -2.25 * kDeg, 1e-12);
+    EXPECT_NEAR(back.reading.x_rad, 1.5 * kRadPerDeg, 1e-12);
+    EXPECT_NEAR(back.reading.y_rad, -2.25 * kRadPerDeg, 1e-12);
   }
 }
 
@@ -84,7 +84,7 @@ TEST(JewellAscii, EverySplitWithGarbageTruncationBadChecksumAndOverlong) {
       [&](const std::string& how) {
         ASSERT_EQ(st.readings.size(), 2u) << how;
         EXPECT_EQ(st.readings[0].serial, "N1212");
-        EXPECT_NEAR(st.readings[1].x_rad, 2.0 * kDeg, 1e-12) << how;
+        EXPECT_NEAR(st.readings[1].x_rad, 2.0 * kRadPerDeg, 1e-12) << how;
         EXPECT_EQ(st.malformed, 1) << how;
         EXPECT_EQ(st.bad, 1) << how;
         EXPECT_EQ(st.overlong, 1) << how;
@@ -117,8 +117,8 @@ TEST(Bcd68, RequestAndReplyFrames) {
   Bcd68Parse p = parseBcd68Frame(reinterpret_cast<const std::uint8_t*>(reply.data()), reply.size());
   ASSERT_EQ(p.status, Bcd68Status::kOk) << p.error;
   EXPECT_EQ(p.address, 0x01);
-  EXPECT_DOUBLE_EQ(p.reading.x_rad, -1.234 * kDeg);
-  EXPECT_DOUBLE_EQ(p.reading.y_rad, 5.0 * kDeg);
+  EXPECT_DOUBLE_EQ(p.reading.x_rad, -1.234 * kRadPerDeg);
+  EXPECT_DOUBLE_EQ(p.reading.y_rad, 5.0 * kRadPerDeg);
   EXPECT_DOUBLE_EQ(p.reading.temperature_c, 25.12);
   reply[5] ^= 0x01;
   EXPECT_EQ(parseBcd68Frame(reinterpret_cast<const std::uint8_t*>(reply.data()), reply.size()).status,
@@ -155,9 +155,9 @@ TEST(Bcd68, EverySplitWithGarbageTruncationAndBadChecksum) {
         // The first and last good frames always come out; the truncated piece makes the frame after it unreadable
         // until resync, which must find good2.
         ASSERT_GE(st.readings.size(), 2u) << how;
-        EXPECT_NEAR(st.readings.front().x_rad, 1.0 * kDeg, 1e-12) << how;
-        EXPECT_NEAR(st.readings.back().x_rad, -3.5 * kDeg, 1e-12) << how;
-        EXPECT_NEAR(st.readings.back().y_rad, 4.25 * kDeg, 1e-12) << how;
+        EXPECT_NEAR(st.readings.front().x_rad, 1.0 * kRadPerDeg, 1e-12) << how;
+        EXPECT_NEAR(st.readings.back().x_rad, -3.5 * kRadPerDeg, 1e-12) << how;
+        EXPECT_NEAR(st.readings.back().y_rad, 4.25 * kRadPerDeg, 1e-12) << how;
         EXPECT_GE(st.bad_checksum, 1) << how;
         EXPECT_LE(st.frames.capacity(), 64u) << how;
       });

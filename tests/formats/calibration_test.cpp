@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
 #include "tsattitude/formats/calibration.h"
@@ -118,7 +119,7 @@ TEST(Calibration, SensorModelWeightsFollowTheResiduals) {
   c.inclinometer = InclinometerResiduals{25, 0.004};
   model::SensorModel fitted = sensorModel(c, noise);
   EXPECT_NEAR(fitted.sigma_beam_rad, std::hypot(0.3 / std::sqrt(2.0) / 2269.405, noise.station_sigma_rad), 1e-12);
-  EXPECT_NEAR(fitted.sigma_up_rad, 0.004 / 57.29577951308232, 1e-15);
+  EXPECT_NEAR(fitted.sigma_up_rad, 0.004 / kDegPerRad, 1e-15);
   EXPECT_NEAR(fitted.weight_beam * fitted.sigma_beam_rad * fitted.sigma_beam_rad, 1.0, 1e-12);
   EXPECT_NEAR(fitted.weight_up * fitted.sigma_up_rad * fitted.sigma_up_rad, 1.0, 1e-12);
 }

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <string>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/calib/sensor.h"
 #include "tsattitude/formats/bench_config.h"
@@ -118,7 +119,7 @@ TEST_F(ConfigFilesOnDisk, SimulatorNamesLineColumnAndField) {
   auto ok = sim::loadDeviceSimConfig(write("sim.yaml", "inclinometer: {protocol: nivel, seed: 7}\ntable: {port: 0}\n"));
   ASSERT_TRUE(ok.ok()) << ok.message();
   EXPECT_EQ(ok->inclinometer.seed, 7u);
-  EXPECT_NEAR(ok->inclinometer.range_deg, 3.0e-3 * 180.0 / 3.14159265358979323846, 1e-12);  // NIVEL's own range
+  EXPECT_NEAR(ok->inclinometer.range_deg, 3.0e-3 * kDegPerRad, 1e-12);  // NIVEL's own range
 }
 
 const char* kBench =

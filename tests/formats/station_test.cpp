@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/formats/daemon_config.h"
 #include "tsattitude/formats/station.h"
@@ -19,8 +20,6 @@
 namespace tsattitude::formats {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadToArcsec = 180 / kPi * 3600;
 
 nlohmann::json readJson(const std::string& path) {
   auto text = readFile(path);
@@ -53,7 +52,7 @@ void expectAgreement(const model::ResectionResult& r, const nlohmann::json& j, d
   const double sigma[4] = {r.sigma_north_m, r.sigma_east_m, r.sigma_height_m, r.sigma_hz_zero_azimuth_rad};
   const double ours[4] = {r.north_m, r.east_m, r.height_m, r.hz_zero_azimuth_rad};
   const double theirs[4] = {j["north_m"].get<double>(), j["east_m"].get<double>(), j["height_m"].get<double>(),
-                            j["hz_zero_azimuth_deg"].get<double>() * kPi / 180};
+                            j["hz_zero_azimuth_deg"].get<double>() * kRadPerDeg};
   const char* names[4] = {"north", "east", "height", "azimuth"};
   for (int i = 0; i < 4; ++i) {
     const double in_sigma = std::fabs(ours[i] - theirs[i]) / sigma[i];
@@ -70,23 +69,23 @@ TEST(StationDataSets, Seed11AgreesWithTheReferenceAndTheTruth) {
   EXPECT_TRUE(r.rejected.empty());
   EXPECT_EQ(r.dof, s.reference["dof"].get<int>());
   EXPECT_TRUE(r.chi2_passed);
-  std::printf("seed11 sigma0 %.4f collimation %.2f\" index %.2f\"\n", r.sigma0, r.collimation_rad * kRadToArcsec,
-              r.index_rad * kRadToArcsec);
+  std::printf("seed11 sigma0 %.4f collimation %.2f\" index %.2f\"\n", r.sigma0, r.collimation_rad * kArcsecPerRad,
+              r.index_rad * kArcsecPerRad);
   // The reference's σ is unscaled a-priori, as ours.
-  EXPECT_NEAR(r.sigma_hz_zero_azimuth_rad * kRadToArcsec, s.reference["sigma"]["hz_zero_azimuth_arcsec"].get<double>(),
+  EXPECT_NEAR(r.sigma_hz_zero_azimuth_rad * kArcsecPerRad, s.reference["sigma"]["hz_zero_azimuth_arcsec"].get<double>(),
               0.01);
   ASSERT_EQ(r.residuals.size(), s.reference["residuals"].size());
   for (size_t i = 0; i < r.residuals.size(); ++i) {
     const auto& ref = s.reference["residuals"][i];
     EXPECT_EQ(r.residuals[i].point, ref["point"].get<std::string>());
-    EXPECT_NEAR(r.residuals[i].hz_rad * kRadToArcsec, ref["hz_arcsec"].get<double>(), 0.01);
-    EXPECT_NEAR(r.residuals[i].v_rad * kRadToArcsec, ref["v_arcsec"].get<double>(), 0.01);
+    EXPECT_NEAR(r.residuals[i].hz_rad * kArcsecPerRad, ref["hz_arcsec"].get<double>(), 0.01);
+    EXPECT_NEAR(r.residuals[i].v_rad * kArcsecPerRad, ref["v_arcsec"].get<double>(), 0.01);
     EXPECT_NEAR(r.residuals[i].distance_m * 1000, ref["distance_mm"].get<double>(), 0.01);
   }
   // Both faces: the instrument errors come out of the face differences (truth 8.6″ and −8.6″, ±0.35″ 1σ).
-  EXPECT_NEAR(r.collimation_rad, s.truth["collimation_arcsec"].get<double>() / kRadToArcsec,
+  EXPECT_NEAR(r.collimation_rad, s.truth["collimation_arcsec"].get<double>() / kArcsecPerRad,
               3 * r.sigma_collimation_rad / std::sin(kPi / 2));
-  EXPECT_NEAR(r.index_rad, s.truth["index_arcsec"].get<double>() / kRadToArcsec, 3 * r.sigma_index_rad);
+  EXPECT_NEAR(r.index_rad, s.truth["index_arcsec"].get<double>() / kArcsecPerRad, 3 * r.sigma_index_rad);
 }
 
 TEST(StationDataSets, TheOutlierSetNamesAndRejectsTheDisturbedPoint) {

@@ -2,6 +2,7 @@
 
 #include <random>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/model/attitude.h"
 #include "tsattitude/model/beam.h"
 #include "tsattitude/model/fusion.h"
@@ -10,7 +11,6 @@
 namespace tsattitude::model {
 namespace {
 
-constexpr double kRadPerDeg = 3.14159265358979323846 / 180;
 
 Eigen::Vector3d perturb(const Eigen::Vector3d& v, double sigma, std::mt19937& rng) {
   std::normal_distribution<double> n(0, sigma);

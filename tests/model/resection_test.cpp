@@ -6,14 +6,14 @@
 #include <cmath>
 #include <random>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/model/reference_check.h"
 #include "tsattitude/model/resection.h"
 
 namespace tsattitude::model {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kArcsec = kPi / 180 / 3600;
+constexpr double kArcsec = kRadPerDeg / 3600;
 
 struct Truth {
   Eigen::Vector4d station{1000.0, 2000.0, 50.0, 0.7};  // N, E, H, azimuth of Hz = 0
@@ -38,8 +38,8 @@ std::vector<FaceObservation> observe(const ControlPoints& control, const Truth& 
     const auto p = predictObservation(t.station, t.instrument_height_m, c);
     const double hz = p.hz_v_d[0], v = p.hz_v_d[1], d = p.hz_v_d[2];
     const double dc = t.collimation_rad / std::sin(v);
-    rows.push_back({name, 1, std::fmod(hz + dc + 2 * kPi, 2 * kPi), v + t.index_rad, d, true});
-    if (two_faces) rows.push_back({name, 2, std::fmod(hz + kPi - dc + 2 * kPi, 2 * kPi), 2 * kPi - v + t.index_rad, d, true});
+    rows.push_back({name, 1, std::fmod(hz + dc + kTwoPi, kTwoPi), v + t.index_rad, d, true});
+    if (two_faces) rows.push_back({name, 2, std::fmod(hz + kPi - dc + kTwoPi, kTwoPi), kTwoPi - v + t.index_rad, d, true});
   }
   return rows;
 }
@@ -92,8 +92,8 @@ TEST(Resection, OneFaceIsReportedAndCarriesTheInstrumentErrors) {
   const auto control = somePoints();
   auto rows = observe(control, t, false);
   rows.front().face = 2;  // a face-2 reading reduces to face 1
-  rows.front().hz_rad = std::fmod(rows.front().hz_rad + kPi, 2 * kPi);
-  rows.front().v_rad = 2 * kPi - rows.front().v_rad;
+  rows.front().hz_rad = std::fmod(rows.front().hz_rad + kPi, kTwoPi);
+  rows.front().v_rad = kTwoPi - rows.front().v_rad;
   auto reduced = reduceFaces(rows);
   ASSERT_TRUE(reduced.ok()) << reduced.message();
   ResectionOptions o;

@@ -2,6 +2,7 @@
 
 #include <random>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/model/beam.h"
 #include "tsattitude/model/inclinometer.h"
 #include "tsattitude/model/rotation.h"
@@ -9,7 +10,6 @@
 namespace tsattitude::model {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
 
 TEST(Table, ElementaryRotationsAreThePapersPassiveOnes) {
   const double a = 0.3;
@@ -21,7 +21,7 @@ TEST(Table, ElementaryRotationsAreThePapersPassiveOnes) {
 
 TEST(Table, InverseRecoversTheAngles) {
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> yaw(-179 * kDeg, 179 * kDeg), tilt(-80 * kDeg, 80 * kDeg);
+  std::uniform_real_distribution<double> yaw(-179 * kRadPerDeg, 179 * kRadPerDeg), tilt(-80 * kRadPerDeg, 80 * kRadPerDeg);
   for (int i = 0; i < 5000; ++i) {
     const double a = yaw(rng), b = tilt(rng), g = yaw(rng);
     const TableAngles back = tableAnglesFromMatrix(tableFromBase(a, b, g));
@@ -52,17 +52,17 @@ TEST(Rotation, ExpAndLogAreInverse) {
 }
 
 TEST(Beam, DirectionFromHzAndV) {
-  EXPECT_LE((beamInStation(0, 90 * kDeg) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-15);
-  EXPECT_LE((beamInStation(90 * kDeg, 90 * kDeg) - Eigen::Vector3d(0, 1, 0)).norm(), 1e-15);  // Hz clockwise: east
+  EXPECT_LE((beamInStation(0, 90 * kRadPerDeg) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-15);
+  EXPECT_LE((beamInStation(90 * kRadPerDeg, 90 * kRadPerDeg) - Eigen::Vector3d(0, 1, 0)).norm(), 1e-15);  // Hz clockwise: east
   EXPECT_LE((beamInStation(1.0, 0) - Eigen::Vector3d(0, 0, 1)).norm(), 1e-15);               // zenith
 }
 
 TEST(Beam, DeviationWrapsAcrossHzZero) {
-  const BeamDeviation d = beamDeviation(0.001, 1.5707, 2 * 3.14159265358979323846 - 0.001, 1.5708);
+  const BeamDeviation d = beamDeviation(0.001, 1.5707, kTwoPi - 0.001, 1.5708);
   EXPECT_NEAR(d.dphi_rad, 0.002, 1e-12);
   EXPECT_NEAR(d.dpsi_rad, 1.5708 - 1.5707, 1e-15);
-  EXPECT_NEAR(wrapAngle(3.14159265358979323846), 3.14159265358979323846, 1e-15);
-  EXPECT_NEAR(wrapAngle(-3.14159265358979323846), 3.14159265358979323846, 1e-15);
+  EXPECT_NEAR(wrapAngle(kPi), kPi, 1e-15);
+  EXPECT_NEAR(wrapAngle(-kPi), kPi, 1e-15);
   const Eigen::Vector3d ref = referenceBeamInBase(0.0139, 0.0, 0.0, 0.0);
   EXPECT_NEAR(ref.norm(), 1.0, 1e-15);
   EXPECT_NEAR(std::atan2(ref.y(), ref.x()), 0.0139, 1e-15);

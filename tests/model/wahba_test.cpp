@@ -2,6 +2,7 @@
 
 #include <random>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/model/rotation.h"
 #include "tsattitude/model/wahba.h"
 
@@ -45,7 +46,7 @@ TEST(Wahba, ClosedFormAgreesWithSvdOnNoisyData) {
   for (int i = 0; i < 10000; ++i) {
     const Eigen::Matrix3d truth = randomRotation(rng);
     Eigen::Vector3d b[2] = {randomUnit(rng), randomUnit(rng)};
-    while (std::abs(b[0].dot(b[1])) > std::cos(20.0 / 180 * 3.14159265358979323846)) b[1] = randomUnit(rng);
+    while (std::abs(b[0].dot(b[1])) > std::cos(20.0 / 180 * kPi)) b[1] = randomUnit(rng);
     Eigen::Vector3d r[2];
     for (int k = 0; k < 2; ++k) {
       r[k] = (truth * b[k] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng))).normalized();

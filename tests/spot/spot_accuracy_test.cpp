@@ -14,6 +14,7 @@
 #include <random>
 
 #include "spot/spot_test_util.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/spot_render.h"
 #include "tsattitude/spot/spot_finder.h"
 
@@ -86,7 +87,7 @@ Stats run(const Config& c, std::uint64_t seed) {
     s.v_px = kSize / 2 + unit(rng) - 0.5;
     s.sigma_u_px = s.sigma_v_px = 1.0 + 2.0 * unit(rng);
     double peak_dn = (60.0 + 120.0 * unit(rng)) * c.scale;
-    s.amplitude_dn = peak_dn * 2.0 * M_PI * s.sigma_u_px * s.sigma_v_px;
+    s.amplitude_dn = peak_dn * kTwoPi * s.sigma_u_px * s.sigma_v_px;
     sim::RenderNoise noise;
     noise.background_dn = (8.0 + 22.0 * unit(rng)) * c.scale;
     noise.read_noise_dn = 1.0 * c.scale;

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "fakes/counting_new.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/spot_render.h"
 #include "tsattitude/spot/spot_finder.h"
 
@@ -16,7 +17,7 @@ sim::RenderedSpot spotAt(double u, double v, double peak_dn) {
   s.u_px = u;
   s.v_px = v;
   s.sigma_u_px = s.sigma_v_px = 1.7;
-  s.amplitude_dn = peak_dn * 2.0 * M_PI * 1.7 * 1.7;
+  s.amplitude_dn = peak_dn * kTwoPi * 1.7 * 1.7;
   return s;
 }
 

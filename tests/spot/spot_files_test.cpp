@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/parse.h"
 #include "tsattitude/sim/spot_render.h"
 #include "tsattitude/spot/image_file.h"
@@ -45,7 +46,7 @@ sim::RenderedSpot spotAt(double u, double v, double sigma, double peak_dn) {
   s.u_px = u;
   s.v_px = v;
   s.sigma_u_px = s.sigma_v_px = sigma;
-  s.amplitude_dn = peak_dn * 2.0 * M_PI * sigma * sigma;
+  s.amplitude_dn = peak_dn * kTwoPi * sigma * sigma;
   return s;
 }
 

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <vector>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/spot_render.h"
 #include "tsattitude/spot/spot_finder.h"
 
@@ -20,7 +21,7 @@ sim::RenderedSpot spotAt(double u, double v, double sigma, double peak_dn) {
   s.u_px = u;
   s.v_px = v;
   s.sigma_u_px = s.sigma_v_px = sigma;
-  s.amplitude_dn = peak_dn * 2.0 * M_PI * sigma * sigma;
+  s.amplitude_dn = peak_dn * kTwoPi * sigma * sigma;
   return s;
 }
 

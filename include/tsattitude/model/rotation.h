@@ -4,6 +4,8 @@
 #pragma once
 
 #include <Eigen/Core>
+
+#include "tsattitude/base/units.h"
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
@@ -12,7 +14,6 @@
 namespace tsattitude::model {
 
 // Degrees per radian, for what is shown to people and read from them (the maths is in radians).
-inline constexpr double kDegPerRad = 57.29577951308232;
 
 template <typename T>
 Eigen::Matrix<T, 3, 3> rotX(const T& a) {

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/bench.h"
 
 #include <nlohmann/json.hpp>
@@ -17,8 +18,6 @@ namespace tsattitude::sim {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadPerDeg = kPi / 180;
 
 Eigen::Matrix3d rowMajor(const double (&v)[9]) {
   Eigen::Matrix3d m;
@@ -72,7 +71,7 @@ class Bench {
     row.beta_deg = pose.beta_deg;
     row.gamma_deg = pose.gamma_deg;
     double hz = std::atan2(beam_in_station.y(), beam_in_station.x()) + gauss(n.total_station_rad);
-    hz = std::fmod(hz + 4 * kPi, 2 * kPi);
+    hz = std::fmod(hz + 4 * kPi, kTwoPi);
     row.hz_rad = hz;
     row.v_rad = std::acos(std::clamp(beam_in_station.z(), -1.0, 1.0)) + gauss(n.total_station_rad);
     row.dist_m = to_prism.norm() + gauss(n.distance_m);
@@ -84,7 +83,7 @@ class Bench {
       spot = *uv + Eigen::Vector2d(gauss(n.spot_px), gauss(n.spot_px));
       if (allow_outlier && n.outlier_rate > 0 && uniform(0, 1) < n.outlier_rate) {
         const double size = uniform(n.outlier_min_px, n.outlier_max_px);
-        const double dir = uniform(0, 2 * kPi);
+        const double dir = uniform(0, kTwoPi);
         spot += size * Eigen::Vector2d(std::cos(dir), std::sin(dir));
         *displaced = true;
       }

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/bench_motion.h"
 
 #include <cmath>
@@ -9,8 +10,6 @@
 namespace tsattitude::sim {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadPerDeg = kPi / 180;
 constexpr double kWeight[3] = {1.0, 0.7, 0.7};
 constexpr double kPeriodRatio[3] = {1.0, 0.77, 0.87};
 constexpr double kPhase[3] = {0.0, 1.0, 2.0};
@@ -23,7 +22,7 @@ TableAngles MovingBenchWorld::tableAt(MonoNs t) const {
   const double s = (t - start_ns_) * 1e-9;
   double a[3];
   for (int k = 0; k < 3; ++k) {
-    a[k] = motion_.amplitude_deg * kWeight[k] * std::sin(2 * kPi * s / (motion_.period_s * kPeriodRatio[k]) + kPhase[k]);
+    a[k] = motion_.amplitude_deg * kWeight[k] * std::sin(kTwoPi * s / (motion_.period_s * kPeriodRatio[k]) + kPhase[k]);
   }
   return TableAngles{a[0], a[1], a[2]};
 }

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/bench_world.h"
 
 #include <algorithm>
@@ -10,8 +11,6 @@
 namespace tsattitude::sim {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadPerDeg = kPi / 180;
 
 Eigen::Matrix3d tableFromBase(const TableAngles& t) {
   return model::tableFromBase(t.alpha_deg * kRadPerDeg, t.beta_deg * kRadPerDeg, t.gamma_deg * kRadPerDeg);
@@ -34,7 +33,7 @@ StationTruth BenchWorld::station(const TableAngles& table, MonoNs /*t*/) const {
   const Eigen::Vector3d to_prism = beamInBase(tableFromBase(table));
   const Eigen::Vector3d beam_in_station = station_from_base_ * to_prism.normalized();
   StationTruth s;
-  s.hz_rad = std::fmod(std::atan2(beam_in_station.y(), beam_in_station.x()) + 4 * kPi, 2 * kPi);
+  s.hz_rad = std::fmod(std::atan2(beam_in_station.y(), beam_in_station.x()) + 4 * kPi, kTwoPi);
   s.v_rad = std::acos(std::clamp(beam_in_station.z(), -1.0, 1.0));
   s.slope_distance_m = to_prism.norm();
   s.prism_visible = !prism_hidden_;

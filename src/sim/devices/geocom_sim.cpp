@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/devices/geocom_sim.h"
 
 #include <cmath>
@@ -28,14 +29,13 @@ void GeoComSimulator::loseLock() {
 }
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 double wrapPi(double a) {
-  a = std::remainder(a, 2 * kPi);
-  return a <= -kPi ? a + 2 * kPi : a;
+  a = std::remainder(a, kTwoPi);
+  return a <= -kPi ? a + kTwoPi : a;
 }
 double wrapTwoPi(double a) {
-  a = std::fmod(a, 2 * kPi);
-  return a < 0 ? a + 2 * kPi : a;
+  a = std::fmod(a, kTwoPi);
+  return a < 0 ? a + kTwoPi : a;
 }
 }  // namespace
 
@@ -52,7 +52,7 @@ StationTruth GeoComSimulator::afterKnock(StationTruth t) const {
   if (k.dn_m == 0 && k.de_m == 0 && k.dh_m == 0 && k.turn_rad == 0) return t;
   // The prism in the unknocked instrument's frame (x: Hz = 0, y: Hz = 90°, z: up), less the shift carried into
   // that frame (grid → instrument: a turn by −ω), read by the turned instrument.
-  const double w = config_.setup.hz_zero_azimuth_deg * kPi / 180;
+  const double w = config_.setup.hz_zero_azimuth_deg * kRadPerDeg;
   const double px = t.slope_distance_m * std::sin(t.v_rad) * std::cos(t.hz_rad) - (k.dn_m * std::cos(w) + k.de_m * std::sin(w));
   const double py = t.slope_distance_m * std::sin(t.v_rad) * std::sin(t.hz_rad) - (-k.dn_m * std::sin(w) + k.de_m * std::cos(w));
   const double pz = t.slope_distance_m * std::cos(t.v_rad) - k.dh_m;
@@ -70,7 +70,7 @@ StationTruth GeoComSimulator::reference(size_t k) const {
   const double dh = p.height_m - (st.height_m + kn.dh_m + st.instrument_height_m);
   const double s = std::hypot(dn, de);
   StationTruth t;
-  t.hz_rad = wrapTwoPi(std::atan2(de, dn) - st.hz_zero_azimuth_deg * kPi / 180 - kn.turn_rad);
+  t.hz_rad = wrapTwoPi(std::atan2(de, dn) - st.hz_zero_azimuth_deg * kRadPerDeg - kn.turn_rad);
   t.v_rad = std::atan2(s, dh);
   t.slope_distance_m = std::hypot(s, dh);
   t.prism_visible = true;
@@ -192,7 +192,7 @@ void GeoComSimulator::observe(Request& rq, MonoNs now) const {
   rq.now = now;
   rq.table = table_.angles(now);
   rq.truth = aimed(rq.table, now);
-  const double arcsec = kPi / 180 / 3600;
+  const double arcsec = kRadPerDeg / 3600;
   rq.collimation_rad = config_.setup.collimation_arcsec * arcsec / std::sin(rq.truth.v_rad);
   rq.index_rad = config_.setup.index_arcsec * arcsec;
   rq.face2 = face_ == 2;
@@ -279,7 +279,7 @@ std::string GeoComSimulator::readHz(const Request& rq) {
 
 std::string GeoComSimulator::readV(const Request& rq) {
   const StationTruth& t = rq.truth;
-  return encodeGeoComDouble((rq.face2 ? 2 * kPi - t.v_rad : t.v_rad) + rq.index_rad +
+  return encodeGeoComDouble((rq.face2 ? kTwoPi - t.v_rad : t.v_rad) + rq.index_rad +
                             config_.angle_noise_rad * noise(rq.now));
 }
 
@@ -380,11 +380,11 @@ void GeoComSimulator::fineAdjust(const Request& rq) {
 void GeoComSimulator::makePositioning(const Request& rq) {
   if (!rq.argCount(5)) return send(rq, kIvParam, {});
   auto to_hz = devices::decodeGeoComDouble(rq.args[0]), to_v = devices::decodeGeoComDouble(rq.args[1]);
-  if (!to_hz || !to_v || !std::isfinite(*to_hz) || !(*to_v > 0 && *to_v < 2 * kPi))
+  if (!to_hz || !to_v || !std::isfinite(*to_hz) || !(*to_v > 0 && *to_v < kTwoPi))
     return send(rq, kIvParam, {});
   face_ = *to_v > kPi ? 2 : 1;
   aim_hz_rad_ = wrapTwoPi(face_ == 2 ? *to_hz - kPi : *to_hz);
-  aim_v_rad_ = face_ == 2 ? 2 * kPi - *to_v : *to_v;
+  aim_v_rad_ = face_ == 2 ? kTwoPi - *to_v : *to_v;
   target_ = -2;
   positioned_ = true;
   fine_adjusted_ = false;

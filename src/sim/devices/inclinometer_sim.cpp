@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/devices/inclinometer_sim.h"
 
 #include <algorithm>
@@ -10,7 +11,6 @@
 namespace tsattitude::sim {
 
 namespace {
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 }
 
 InclinometerSimulator::InclinometerSimulator(InclinometerSimConfig config, const InstrumentWorld& world,
@@ -41,8 +41,8 @@ void InclinometerSimulator::reading(MonoNs now, double* x_deg, double* y_deg, do
     ox = offset_x_deg_;
     oy = offset_y_deg_;
   }
-  *x_deg = std::clamp(truth.x_rad * kRadToDeg + ox + noise(rng()), -config_.range_deg, config_.range_deg);
-  *y_deg = std::clamp(truth.y_rad * kRadToDeg + oy + noise(rng()), -config_.range_deg, config_.range_deg);
+  *x_deg = std::clamp(truth.x_rad * kDegPerRad + ox + noise(rng()), -config_.range_deg, config_.range_deg);
+  *y_deg = std::clamp(truth.y_rad * kDegPerRad + oy + noise(rng()), -config_.range_deg, config_.range_deg);
   *t_c = truth.temperature_c;
 }
 
@@ -58,7 +58,7 @@ void InclinometerSimulator::onBytes(const std::uint8_t* data, std::size_t n, Mon
       std::string_view cmd = trim(text.substr(5));
       double x, y, t;
       reading(now, &x, &y, &t);
-      constexpr double kMradPerDeg = 3.14159265358979323846 / 180.0 * 1000.0;
+      constexpr double kMradPerDeg = kRadPerDeg * 1000.0;
       char buf[96];
       if (cmd == "G A") {
         std::snprintf(buf, sizeof buf, " X:%+.3f Y:%+.3f T:%+.1f", x * kMradPerDeg, y * kMradPerDeg, t);

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/devices/instruments.h"
 
 #include <stdlib.h>
@@ -92,7 +93,7 @@ void inclinometerSection(const ConfigSection& root, InclinometerSimConfig* c) {
   s.oneOf("xdr_order", order, {"y-first", "x-first"});
   s.number("noise_deg", &c->noise_deg);
   // A NIVEL210 measures ±3.00 mrad at most (variant C): its default range, unless given.
-  if (protocol == "nivel") c->range_deg = 3.0e-3 * 180.0 / 3.14159265358979323846;
+  if (protocol == "nivel") c->range_deg = 3.0e-3 * kDegPerRad;
   s.number("range_deg", &c->range_deg);
   s.text("serial", &c->serial);
   s.integer("address", &address, 0, 255);

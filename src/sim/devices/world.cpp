@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/devices/world.h"
 
 #include <algorithm>
@@ -6,7 +7,6 @@
 namespace tsattitude::sim {
 
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 }
 
 StationTruth DefaultWorld::station(const TableAngles&, MonoNs) const {
@@ -14,7 +14,7 @@ StationTruth DefaultWorld::station(const TableAngles&, MonoNs) const {
 }
 
 InclinationTruth DefaultWorld::inclination(const TableAngles& table, MonoNs) const {
-  double b = table.beta_deg * kDeg, g = table.gamma_deg * kDeg;
+  double b = table.beta_deg * kRadPerDeg, g = table.gamma_deg * kRadPerDeg;
   double up_x = -std::sin(b), up_y = std::sin(g) * std::cos(b);
   return InclinationTruth{std::asin(up_x), std::asin(up_y), config_.temperature_c};
 }
@@ -98,7 +98,7 @@ TableMotion::AxisState TableMotion::reported(size_t i) const {
   AxisState a = axes_[i];
   const AxisLimits& l = limits_[i];
   if (a.profile_complete && l.ring_amplitude_deg > 0 && a.complete_for_s < 20 * l.ring_tau_s) {
-    double t = a.complete_for_s, w = 2 * 3.14159265358979323846 * l.ring_hz;
+    double t = a.complete_for_s, w = kTwoPi * l.ring_hz;
     double decay = l.ring_amplitude_deg * std::exp(-t / l.ring_tau_s);
     a.position_deg += decay * std::sin(w * t);
     a.rate_deg_s = decay * (w * std::cos(w * t) - std::sin(w * t) / l.ring_tau_s);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/formats/calibration.h"
 #include "tsattitude/formats/observations.h"
 #include "tsattitude/model/beam.h"
@@ -16,7 +17,6 @@
 namespace tsattitude::sim {
 namespace {
 
-constexpr double kRadPerDeg = 0.017453292519943295;
 
 BenchConfig noiseFree() {
   BenchConfig c;
@@ -47,7 +47,7 @@ TEST(SimBench, NoiseFreeRowsFollowEq13Exactly) {
     const auto& rows = rec->observations.rows;
     ASSERT_EQ(rows.front().step, formats::Step::kReference);
     EXPECT_NEAR(rows.front().dist_m, 8.0, 1e-9);
-    EXPECT_NEAR(rows.front().v_rad, M_PI / 2, 1e-12);  // the station stands at the prism's height: ψ = 0
+    EXPECT_NEAR(rows.front().v_rad, kPi / 2, 1e-12);  // the station stands at the prism's height: ψ = 0
     int with_spot = 0;
     double max_dphi = 0;
     for (const auto& r : rows) {

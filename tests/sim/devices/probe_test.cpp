@@ -12,6 +12,7 @@
 #include <string>
 
 #include "sim_test_util.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/devices/instruments.h"
 
 namespace tsattitude::sim {
@@ -118,7 +119,7 @@ TEST(SimDevicesProgram, PrintsWhereEachInstrumentIsAndStopsOnSigterm) {
   ASSERT_NE(at, std::string::npos) << r.output;
   ASSERT_EQ(std::sscanf(r.output.c_str() + at, "Hz: %lf rad (%lf deg)", &hz_rad, &hz_deg), 2) << r.output;
   EXPECT_NEAR(hz_rad, 0.5, 6 * 4.85e-6);  // DefaultWorld's Hz, within 6σ of the 1″ noise
-  EXPECT_NEAR(hz_deg, hz_rad * 180.0 / 3.14159265358979323846, 1e-5);
+  EXPECT_NEAR(hz_deg, hz_rad * kDegPerRad, 1e-5);
   EXPECT_NE(r.output.find("slope distance: 8.00"), std::string::npos) << r.output;
 
   r = runTool("probe inclinometer --port " + inc);

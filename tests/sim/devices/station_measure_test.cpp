@@ -15,6 +15,7 @@
 #include <string>
 
 #include "sim_test_util.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/base/file.h"
 #include "tsattitude/devices/geocom.h"
 #include "tsattitude/formats/daemon_config.h"
@@ -25,8 +26,7 @@
 namespace tsattitude::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kArcsec = kPi / 180 / 3600;
+constexpr double kArcsec = kRadPerDeg / 3600;
 
 DeviceSimConfig exampleConfig() {
   auto c = loadDeviceSimConfig(TSATTITUDE_SOURCE_DIR "/config/sim-devices.yaml");
@@ -38,7 +38,7 @@ DeviceSimConfig exampleConfig() {
 }
 
 Eigen::Vector4d trueStation(const SimStationSetup& s) {
-  return {s.north_m, s.east_m, s.height_m, s.hz_zero_azimuth_deg * kPi / 180};
+  return {s.north_m, s.east_m, s.height_m, s.hz_zero_azimuth_deg * kRadPerDeg};
 }
 
 model::ControlPoint controlPoint(const SimReferencePrism& p) { return {p.north_m, p.east_m, p.height_m, 0.0}; }
@@ -81,7 +81,7 @@ TEST(ReferencePrisms, PositioningAndFineAdjustAimAtThePrismInViewInEitherFace) {
 
   const size_t k = 3;  // R4, ahead
   const auto truth = model::predictObservation(trueStation(setup), setup.instrument_height_m, controlPoint(setup.prisms[k]));
-  const double hz = std::fmod(truth.hz_v_d[0] + 2 * kPi, 2 * kPi), v = truth.hz_v_d[1], d = truth.hz_v_d[2];
+  const double hz = std::fmod(truth.hz_v_d[0] + kTwoPi, kTwoPi), v = truth.hz_v_d[1], d = truth.hz_v_d[2];
   const double c = setup.collimation_arcsec * kArcsec / std::sin(v), i = setup.index_arcsec * kArcsec;
   // Aimed 0.5° off: AUT_FineAdjust finds the prism within its range.
   ASSERT_TRUE(ts.makePositioning(hz + 0.009, v - 0.004).ok());
@@ -97,15 +97,15 @@ TEST(ReferencePrisms, PositioningAndFineAdjustAimAtThePrismInViewInEitherFace) {
   EXPECT_NEAR(face1->v_rad, v + i, noise);
   EXPECT_NEAR(face1->slope_distance_m, d, 6 * config.total_station.distance_noise_m);
   // Face 2: positioned at Hz + 180°, 360° − V.
-  ASSERT_TRUE(ts.makePositioning(std::fmod(hz + kPi, 2 * kPi), 2 * kPi - v).ok());
+  ASSERT_TRUE(ts.makePositioning(std::fmod(hz + kPi, kTwoPi), kTwoPi - v).ok());
   ASSERT_TRUE(ts.fineAdjust(0.02, 0.02).ok());
   ASSERT_TRUE(ts.doMeasure(1, 1).ok());
   auto face2 = ts.measure();
   ASSERT_TRUE(face2.ok()) << face2.message();
-  EXPECT_NEAR(face2->hz_rad, std::fmod(hz + kPi, 2 * kPi) - c, noise);
-  EXPECT_NEAR(face2->v_rad, 2 * kPi - v + i, noise);
+  EXPECT_NEAR(face2->hz_rad, std::fmod(hz + kPi, kTwoPi) - c, noise);
+  EXPECT_NEAR(face2->v_rad, kTwoPi - v + i, noise);
   // Nothing within the range: GRC_AUT_NO_TARGET, and no distance.
-  ASSERT_TRUE(ts.makePositioning(std::fmod(hz + 1.0, 2 * kPi), 1.2).ok());
+  ASSERT_TRUE(ts.makePositioning(std::fmod(hz + 1.0, kTwoPi), 1.2).ok());
   auto none = ts.fineAdjust(0.02, 0.02);
   ASSERT_FALSE(none.ok());
   EXPECT_NE(none.message().find("8710"), std::string::npos) << none.message();

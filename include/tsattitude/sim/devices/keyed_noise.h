@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/sim/devices/world.h"
 
 namespace tsattitude::sim {
@@ -44,7 +45,7 @@ inline double keyedGaussian(std::uint64_t key) {
   const std::uint64_t a = splitmix64(key), b = splitmix64(a);
   const double u1 = (double((a >> 11) + 1)) * 0x1.0p-53;  // (0, 1]
   const double u2 = double(b >> 11) * 0x1.0p-53;          // [0, 1)
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPi * u2);
 }
 
 class PoseKeyedNoise {
