@@ -15,23 +15,20 @@
 #include <cstdio>
 #include <map>
 #include <optional>
-#include <random>
-#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/log.h"
-#include "tsattitude/daemon/device_inputs.h"
 #include "tsattitude/daemon/event_loop.h"
+#include "tsattitude/daemon/input_source.h"
 #include "tsattitude/daemon/frame_queue.h"
 #include "tsattitude/daemon/live_image.h"
 #include "tsattitude/daemon/live_view.h"
 #include "tsattitude/daemon/pipeline.h"
 #include "tsattitude/daemon/pose_json.h"
 #include "tsattitude/daemon/requests.h"
-#include "tsattitude/daemon/synthetic.h"
 #include "tsattitude/daemon/tcp_server.h"
 #include "tsattitude/formats/calibration.h"
 #include "tsattitude/formats/daemon_config.h"
@@ -103,19 +100,17 @@ Result<LoadedCalibration> loadCalibration(const std::string& path, const formats
   return l;
 }
 
+// A device as the status shows it: its source's report (health decided there) and what reached the pipeline.
 struct DeviceRecord {
-  DeviceHealth health;
-  std::string source;
+  DeviceReport report;
   MonoNs last_sample_ns = -1;
   std::uint64_t samples = 0;
-  std::uint32_t errors = 0;
-  nlohmann::json extra;  // device-specific counters (the camera's packets)
 };
 
 constexpr int kDeviceStopBudgetMs = 1000;
 // Frames waiting for instrument samples: beyond this many (0.64 s at 100 fps) the oldest is measured anyway.
 constexpr size_t kMaxWaitingFrames = 64;
-DeviceInputs* g_devices_left_behind = nullptr;
+InputSource* g_inputs_left_behind = nullptr;
 LiveImage* g_image_left_behind = nullptr;  // the camera thread left behind may still offer it frames
 
 }  // namespace
@@ -155,15 +150,19 @@ struct Daemon::Impl {
   std::array<MonoNs, kLatencyWindow> latencies{};
   size_t latency_count = 0;
 
-  std::optional<SyntheticSensor> synthetic;
-  std::unique_ptr<LiveImage> live_image;  // before devices: the camera thread offers it frames until it ends
-  std::unique_ptr<DeviceInputs> devices;
-  std::thread camera_thread;
-  std::atomic<bool> stop_camera{false};
-  std::mt19937_64 inclinometer_rng, station_rng;
+  InputKind kind = InputKind::kDevices;  // the configuration's `source`, parsed once
+  std::unique_ptr<LiveImage> live_image;  // before inputs: the camera thread offers it frames until it ends
+  std::unique_ptr<InputSource> inputs;
   int exit_code = 0;
 
   Status init();
+  void makePipeline();
+  Status startProtocolServer();
+  Status startGpsd(nlohmann::json& ports);
+  Status startLiveView(nlohmann::json& ports);
+  Status startInputs();
+  void startTimers();
+  StationControl* stationControl() const { return inputs ? inputs->stationControl() : nullptr; }
   void onSignal(int signo);
   void reloadCalibration();
   void reloadStation();
@@ -183,17 +182,13 @@ struct Daemon::Impl {
   std::string gpsdVersion() const;
   std::string gpsdDevices() const;
   void statusTick();
-  void startSynthetic();
   void syncDeviceHealth();
-  void cameraThread(SyntheticSensor sensor, double rate_hz, double latency_ms, std::uint64_t seed);
 };
 
 Daemon::Daemon() : impl_(std::make_unique<Impl>()) {}
 
 Daemon::~Daemon() {
-  if (impl_->devices) impl_->devices->stop();
-  impl_->stop_camera = true;
-  if (impl_->camera_thread.joinable()) impl_->camera_thread.join();
+  if (impl_->inputs) impl_->inputs->stop();
 }
 
 Status Daemon::init(const formats::DaemonConfig& config, const DaemonOptions& options) {
@@ -204,12 +199,9 @@ Status Daemon::init(const formats::DaemonConfig& config, const DaemonOptions& op
 
 int Daemon::run() {
   Impl& d = *impl_;
-  if (d.config.source == "synthetic") d.startSynthetic();
-  if (d.devices) {
-    if (Status s = d.devices->start(); !s) {
-      log::error(kLog, s.message());
-      return 1;
-    }
+  if (Status s = d.inputs->start(); !s) {
+    log::error(kLog, s.message());
+    return 1;
   }
   const std::string ready = "READY=1\nSTATUS=serving on " + d.config.server.bind + ":" +
                             std::to_string(d.server->port());
@@ -217,14 +209,12 @@ int Daemon::run() {
   d.loop.run();
   sd_notify(0, "STOPPING=1");
   // A service stops within 2 s of SIGTERM whatever its instruments do: device threads still inside a driver after
-  // kDeviceStopBudgetMs (a camera or station that no longer answers) are left behind, with their DeviceInputs kept
+  // kDeviceStopBudgetMs (a camera or station that no longer answers) are left behind, with their input source kept
   // for the rest of the process (a global, so that leak checkers see it reachable).
-  if (d.devices && !d.devices->stop(kDeviceStopBudgetMs)) {
-    g_devices_left_behind = d.devices.release();
+  if (!d.inputs->stop(kDeviceStopBudgetMs)) {
+    g_inputs_left_behind = d.inputs.release();
     g_image_left_behind = d.live_image.release();
   }
-  d.stop_camera = true;
-  if (d.camera_thread.joinable()) d.camera_thread.join();
   log::notice(kLog, "stopped");
   return d.exit_code;
 }
@@ -232,11 +222,34 @@ int Daemon::run() {
 Status Daemon::Impl::init() {
   start_ns = monotonicNowNs();
   rate_t_prev = start_ns;
+  auto parsed_kind = parseInputKind(config.source);
+  if (!parsed_kind) return parsed_kind.error();
+  kind = *parsed_kind;
   auto loaded = loadCalibration(config.calibration, config.noise);
   if (!loaded) return makeError(loaded.message());
   cal = std::move(*loaded);
   log::notice(kLog, "calibration " + config.calibration + " (" + cal.id + ", created " + cal.calibration.created + ")");
+  makePipeline();
 
+  Status s = loop.init({SIGTERM, SIGINT, SIGHUP}, [this](int signo) { onSignal(signo); });
+  if (!s) return s;
+  std::signal(SIGPIPE, SIG_IGN);
+  s = loop.addFd(queue->fd(), EPOLLIN, [this](std::uint32_t) { onFrames(); });
+  if (!s) return s;
+  if (s = startProtocolServer(); !s) return s;
+  nlohmann::json ports{{"protocol", server->port()}, {"gpsd", nullptr}, {"http", nullptr}};
+  if (s = startGpsd(ports); !s) return s;
+  if (s = startLiveView(ports); !s) return s;
+  if (!options.port_file.empty()) {
+    s = writeFileAtomically(options.port_file, ports.dump() + "\n");
+    if (!s) return s;
+  }
+  if (s = startInputs(); !s) return s;
+  startTimers();
+  return {};
+}
+
+void Daemon::Impl::makePipeline() {
   PipelineSettings ps;
   ps.max_sample_age_ns = static_cast<MonoNs>(config.max_sample_age_ms * 1e6);
   ps.station_nenh_m = Eigen::Vector3d(config.station.north_m, config.station.east_m, config.station.height_m);
@@ -254,13 +267,9 @@ Status Daemon::Impl::init() {
   ps.history = static_cast<size_t>(config.server.history);
   pipeline.emplace(ps, cal.model, cal.predicted_sigma_deg);
   queue.emplace(config.frame_queue);
+}
 
-  Status s = loop.init({SIGTERM, SIGINT, SIGHUP}, [this](int signo) { onSignal(signo); });
-  if (!s) return s;
-  std::signal(SIGPIPE, SIG_IGN);
-  s = loop.addFd(queue->fd(), EPOLLIN, [this](std::uint32_t) { onFrames(); });
-  if (!s) return s;
-
+Status Daemon::Impl::startProtocolServer() {
   TcpServerOptions so;
   so.name = "protocol";
   so.bind = config.server.bind;
@@ -275,92 +284,84 @@ Status Daemon::Impl::init() {
   h.on_line = [this](ClientId id, std::string_view text) { onProtocolLine(id, text); };
   h.on_disconnect = [this](ClientId id) { subscribers.erase(id); };
   server.emplace(loop, so, h);
-  s = server->start();
-  if (!s) return s;
+  if (Status s = server->start(); !s) return s;
   log::notice(kLog, "protocol listening on " + config.server.bind + ":" + std::to_string(server->port()));
+  return {};
+}
 
-  nlohmann::json ports{{"protocol", server->port()}, {"gpsd", nullptr}};
-  if (config.gpsd.enabled) {
-    TcpServerOptions go;
-    go.name = "gpsd";
-    go.bind = config.gpsd.bind;
-    go.port = config.gpsd.port;
-    go.max_clients = config.gpsd.max_clients;
-    go.max_output_bytes = static_cast<size_t>(config.server.client_buffer_kib) * 1024;
-    go.refuse_line = "{\"class\":\"ERROR\",\"message\":\"too many clients\"}\r\n";
-    go.overlong_line = "{\"class\":\"ERROR\",\"message\":\"request too long\"}\r\n";
-    gpsd_device = "tsattitude:" + (cal.calibration.sensor_serial.empty() ? std::string("sensor")
-                                                                            : cal.calibration.sensor_serial);
-    TcpServer::Handlers gh;
-    gh.on_connect = [this](ClientId id) {
-      gpsd_clients[id] = {};
-      gpsd->send(id, gpsdVersion());  // gpsd greets every client with VERSION
-    };
-    gh.on_line = [this](ClientId id, std::string_view text) { onGpsdLine(id, text); };
-    gh.on_disconnect = [this](ClientId id) { gpsd_clients.erase(id); };
-    gpsd.emplace(loop, go, gh);
-    s = gpsd->start();
-    if (!s) return s;
-    ports["gpsd"] = gpsd->port();
-    log::notice(kLog, "gpsd-compatible port listening on " + config.gpsd.bind + ":" + std::to_string(gpsd->port()));
-  }
-  ports["http"] = nullptr;
-  if (config.http.enabled) {
-    // The camera's image only where there is a camera; its encoder thread starts here, before the devices'.
-    if (config.source == "devices") {
-      live_image = std::make_unique<LiveImage>();
-      live_image->start();
-    }
-    LiveView::Sources src;
-    src.status = [this] {
-      syncDeviceHealth();
-      return status();
-    };
-    src.pose_reply = [this] { return poseReply(); };
-    src.latest = [this] { return pipeline->latest(); };
-    src.setup = liveSetup();
-    live_view = std::make_unique<LiveView>(loop, config.http, live_image.get(), std::move(src));
-    s = live_view->start();
-    if (!s) return s;
-    ports["http"] = live_view->port();
-  }
-  if (!options.port_file.empty()) {
-    s = writeFileAtomically(options.port_file, ports.dump() + "\n");
-    if (!s) return s;
-  }
+Status Daemon::Impl::startGpsd(nlohmann::json& ports) {
+  if (!config.gpsd.enabled) return {};
+  TcpServerOptions go;
+  go.name = "gpsd";
+  go.bind = config.gpsd.bind;
+  go.port = config.gpsd.port;
+  go.max_clients = config.gpsd.max_clients;
+  go.max_output_bytes = static_cast<size_t>(config.server.client_buffer_kib) * 1024;
+  go.refuse_line = "{\"class\":\"ERROR\",\"message\":\"too many clients\"}\r\n";
+  go.overlong_line = "{\"class\":\"ERROR\",\"message\":\"request too long\"}\r\n";
+  gpsd_device = "tsattitude:" + (cal.calibration.sensor_serial.empty() ? std::string("sensor")
+                                                                          : cal.calibration.sensor_serial);
+  TcpServer::Handlers gh;
+  gh.on_connect = [this](ClientId id) {
+    gpsd_clients[id] = {};
+    gpsd->send(id, gpsdVersion());  // gpsd greets every client with VERSION
+  };
+  gh.on_line = [this](ClientId id, std::string_view text) { onGpsdLine(id, text); };
+  gh.on_disconnect = [this](ClientId id) { gpsd_clients.erase(id); };
+  gpsd.emplace(loop, go, gh);
+  if (Status s = gpsd->start(); !s) return s;
+  ports["gpsd"] = gpsd->port();
+  log::notice(kLog, "gpsd-compatible port listening on " + config.gpsd.bind + ":" + std::to_string(gpsd->port()));
+  return {};
+}
 
-  if (config.source == "synthetic") {
-    synthetic.emplace(config.synthetic, config.station, config.noise, cal.model);
-    s = synthetic->check();
-    if (!s) return s;
-    for (DeviceRecord* r : {&camera, &inclinometer, &station}) {
-      r->health = {DeviceState::kGood, 0, "synthetic source"};
-      r->source = "synthetic";
-    }
-  } else {
-    // The instruments and the camera, each on its own thread; samples reach the pipeline here, on the loop.
-    devices = std::make_unique<DeviceInputs>(config, *queue, live_image.get());
-    camera.source = config.camera.source;
-    inclinometer.source = config.inclinometer.protocol + ":" + config.inclinometer.port;
-    station.source = config.total_station.protocol + ":" + config.total_station.port;
-    s = loop.addFd(devices->fd(), EPOLLIN, [this](std::uint32_t) {
-      devices->drain(
-          [this](const InclinometerSample& i) {
-            pipeline->addInclinometer(i);
-            inclinometer.last_sample_ns = i.t_ns;
-            ++inclinometer.samples;
-          },
-          [this](const StationSample& t) {
-            pipeline->addStation(t);
-            station.last_sample_ns = t.t_ns;
-            ++station.samples;
-          });
-      processWaiting();  // frames that these samples now bracket
-    });
-    if (!s) return s;
+Status Daemon::Impl::startLiveView(nlohmann::json& ports) {
+  if (!config.http.enabled) return {};
+  // The camera's image only where there is a camera; its encoder thread starts here, before the devices'.
+  if (kind == InputKind::kDevices) {
+    live_image = std::make_unique<LiveImage>();
+    live_image->start();
+  }
+  LiveView::Sources src;
+  src.status = [this] {
     syncDeviceHealth();
-  }
+    return status();
+  };
+  src.pose_reply = [this] { return poseReply(); };
+  src.latest = [this] { return pipeline->latest(); };
+  src.setup = liveSetup();
+  live_view = std::make_unique<LiveView>(loop, config.http, live_image.get(), std::move(src));
+  if (Status s = live_view->start(); !s) return s;
+  ports["http"] = live_view->port();
+  return {};
+}
 
+// The instruments and the camera (or the synthetic sensor), each on its own thread; samples reach the pipeline
+// here, on the loop.
+Status Daemon::Impl::startInputs() {
+  auto made = makeInputSource(kind, config, cal.model, *queue, live_image.get());
+  if (!made) return made.error();
+  inputs = std::move(*made);
+  Status s = loop.addFd(inputs->fd(), EPOLLIN, [this](std::uint32_t) {
+    inputs->drain(
+        [this](const InclinometerSample& i) {
+          pipeline->addInclinometer(i);
+          inclinometer.last_sample_ns = i.t_ns;
+          ++inclinometer.samples;
+        },
+        [this](const StationSample& t) {
+          pipeline->addStation(t);
+          station.last_sample_ns = t.t_ns;
+          ++station.samples;
+        });
+    processWaiting();  // frames that these samples now bracket
+  });
+  if (!s) return s;
+  syncDeviceHealth();
+  return {};
+}
+
+void Daemon::Impl::startTimers() {
   loop.addTimer(monotonicNowNs() + kStatusPeriodNs, kStatusPeriodNs, [this] { statusTick(); });
   std::uint64_t usec = 0;
   if (sd_watchdog_enabled(0, &usec) > 0 && usec > 0) {
@@ -369,62 +370,13 @@ Status Daemon::Impl::init() {
     loop.addTimer(monotonicNowNs() + period, period, [] { sd_notify(0, "WATCHDOG=1"); });
     log::info(kLog, "watchdog every " + std::to_string(period / 1'000'000) + " ms");
   }
-  return {};
 }
 
 void Daemon::Impl::syncDeviceHealth() {
-  if (!devices) return;
-  const DeviceReport c = devices->camera(), i = devices->inclinometer(), t = devices->station();
-  camera.health = c.health;
-  camera.errors = c.errors;
-  camera.extra = {{"frames_dropped", c.frames_dropped},     {"frames_incomplete", c.frames_incomplete},
-                  {"missing_packets", c.missing_packets}, {"resent_packets", c.resent_packets},
-                  {"reconnects", c.reconnects}};
-  inclinometer.health = i.health;
-  inclinometer.errors = i.errors;
-  station.health = t.health;
-  station.errors = t.errors;
-}
-
-void Daemon::Impl::startSynthetic() {
-  const formats::SyntheticConfig& sc = config.synthetic;
-  inclinometer_rng.seed(sc.seed * 3 + 1);
-  station_rng.seed(sc.seed * 3 + 2);
-  const MonoNs now = monotonicNowNs();
-  const MonoNs inc_period = static_cast<MonoNs>(1e9 / sc.inclinometer_rate_hz);
-  const MonoNs sta_period = static_cast<MonoNs>(1e9 / sc.total_station_rate_hz);
-  loop.addTimer(now, inc_period, [this] {
-    const InclinometerSample s = synthetic->inclinometerAt(monotonicNowNs(), inclinometer_rng);
-    pipeline->addInclinometer(s);
-    inclinometer.last_sample_ns = s.t_ns;
-    ++inclinometer.samples;
-  });
-  loop.addTimer(now + sta_period / 2, sta_period, [this] {
-    const StationSample s = synthetic->stationAt(monotonicNowNs(), station_rng);
-    pipeline->addStation(s);
-    station.last_sample_ns = s.t_ns;
-    ++station.samples;
-  });
-  camera_thread = std::thread(&Impl::cameraThread, this, *synthetic, sc.frame_rate_hz, sc.frame_latency_ms, sc.seed * 3);
-}
-
-void Daemon::Impl::cameraThread(SyntheticSensor sensor, double rate_hz, double latency_ms, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  const MonoNs period = static_cast<MonoNs>(1e9 / rate_hz);
-  const MonoNs latency = static_cast<MonoNs>(latency_ms * 1e6);
-  MonoNs next = monotonicNowNs();
-  std::uint64_t seq = 0;
-  while (!stop_camera.load()) {
-    next += period;
-    timespec ts{static_cast<time_t>(next / 1'000'000'000), static_cast<long>(next % 1'000'000'000)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-    }
-    const MonoNs now = monotonicNowNs();
-    if (now - next > 10 * period) next = now;  // after a long stall, do not burst
-    SpotSample s = sensor.spotAt(now - latency, ++seq, rng);
-    s.delivered_ns = monotonicNowNs();
-    queue->push(s);
-  }
+  if (!inputs) return;
+  camera.report = inputs->camera();
+  inclinometer.report = inputs->inclinometer();
+  station.report = inputs->station();
 }
 
 void Daemon::Impl::onSignal(int signo) {
@@ -464,7 +416,7 @@ void Daemon::Impl::reloadStation() {
   const formats::StationConfig& st = config.station;
   pipeline->setStation(Eigen::Vector3d(st.north_m, st.east_m, st.height_m), st.instrument_height_m,
                        st.hz_zero_azimuth_deg * kDegToRad);
-  if (devices) devices->setStation(st);
+  if (StationControl* sc = stationControl()) sc->setStation(st);
   char b[200];
   std::snprintf(b, sizeof b, "station set-up loaded: N %.4f E %.4f H %.4f m, Hz 0 at %.6f deg%s%s", st.north_m,
                 st.east_m, st.height_m, st.hz_zero_azimuth_deg, st.file.empty() ? "" : " from ", st.file.c_str());
@@ -486,21 +438,22 @@ nlohmann::json Daemon::Impl::stationJson() const {
                                          {"height_m", st.sigma->height_m},
                                          {"hz_zero_azimuth_arcsec", st.sigma->hz_zero_azimuth_arcsec}}
                         : nlohmann::json(nullptr);
-  const bool checking = devices && devices->checking(), moved = devices && devices->moved();
+  const StationControl* sc = stationControl();
+  const bool checking = sc && sc->checking(), moved = sc && sc->moved();
   j["state"] = checking ? "checking" : moved ? "moved" : "set_up";
-  if (!config.reference_check || !devices) {
+  if (!config.reference_check || !sc) {
     j["reference_check"] = nullptr;
     return j;
   }
   const formats::ReferenceCheckConfig& rc = *config.reference_check;
-  const DeviceInputs::CheckCounts counts = devices->checkCounts();
+  const StationControl::CheckCounts counts = sc->checkCounts();
   nlohmann::json rj{{"every_s", rc.every_s},
                     {"points", rc.points},
                     {"faces", rc.faces},
                     {"on_fail", rc.invalidate ? "invalidate" : "flag"},
                     {"checks", counts.checks},
                     {"failed", counts.failed}};
-  const auto last = devices->lastCheck();
+  const auto last = sc->lastCheck();
   if (!last) {
     rj["last"] = nullptr;
   } else {
@@ -571,8 +524,8 @@ void Daemon::Impl::processFrame(const SpotSample& s) {
     camera.last_sample_ns = s.t_ns;
     ++camera.samples;
     ++frames;
-    if (devices && config.reference_check) {
-      pipeline->setStationState(devices->checking(), devices->moved(), config.reference_check->invalidate);
+    if (const StationControl* sc = stationControl(); sc && config.reference_check) {
+      pipeline->setStationState(sc->checking(), sc->moved(), config.reference_check->invalidate);
     }
     const Pose& p = pipeline->process(s, utc);
     if (p.valid) ++valid_poses;
@@ -654,8 +607,8 @@ void Daemon::Impl::onProtocolLine(ClientId id, std::string_view text) {
       nlohmann::json j = stationJson();
       j["type"] = "station";
       if (req.station_check) {
-        if (devices && config.reference_check) {
-          devices->requestReferenceCheck();
+        if (StationControl* sc = stationControl(); sc && config.reference_check) {
+          sc->requestReferenceCheck();
           j["check_requested"] = true;
         } else {
           j["check_requested"] = false;
@@ -683,6 +636,7 @@ nlohmann::json Daemon::Impl::poseReply() const {
 
 // What the live view shows that does not change while the daemon runs: the station's set-up and the sources.
 nlohmann::json Daemon::Impl::liveSetup() const {
+  const bool real = kind == InputKind::kDevices;
   nlohmann::json machine = nullptr;
   if (config.machine) {
     const auto& m = *config.machine;
@@ -693,9 +647,9 @@ nlohmann::json Daemon::Impl::liveSetup() const {
           {"version", TSATTITUDE_VERSION},
           {"config", config.path},
           {"source", config.source},
-          {"camera", config.source == "devices" ? nlohmann::json(config.camera.source) : nlohmann::json("synthetic")},
-          {"inclinometer", config.source == "devices" ? nlohmann::json(config.inclinometer.protocol + ":" + config.inclinometer.port) : nlohmann::json("synthetic")},
-          {"total_station", config.source == "devices" ? nlohmann::json(config.total_station.protocol + ":" + config.total_station.port) : nlohmann::json("synthetic")},
+          {"camera", real ? config.camera.source : "synthetic"},
+          {"inclinometer", real ? config.inclinometer.protocol + ":" + config.inclinometer.port : "synthetic"},
+          {"total_station", real ? config.total_station.protocol + ":" + config.total_station.port : "synthetic"},
           {"max_sample_age_ms", config.max_sample_age_ms},
           {"station",
            {{"north_m", config.station.north_m},
@@ -750,25 +704,21 @@ void Daemon::Impl::onGpsdLine(ClientId id, std::string_view text) {
 }
 
 nlohmann::json Daemon::Impl::deviceJson(const DeviceRecord& d, MonoNs now) const {
-  DeviceHealth h = d.health;
-  const MonoNs max_age = pipeline->settings().max_sample_age_ns;
+  const devices::Health& h = d.report.health;  // as the input source decided it (input_source.h)
   const MonoNs age = d.last_sample_ns < 0 ? -1 : now - d.last_sample_ns;
-  if (h.state == DeviceState::kGood) {
-    // The driver may think all is well; the samples decide whether they arrive.
-    if (age < 0) {
-      h = {DeviceState::kNoData, 0, "no sample yet"};
-    } else if (age > max_age) {
-      h = {DeviceState::kNoData, 0, "no sample for " + std::to_string(age / 1'000'000) + " ms"};
-    }
-  }
-  nlohmann::json j{{"state", toString(h.state)},
-                   {"reason", h.reason},
-                   {"source", d.source},
+  nlohmann::json j{{"state", protocolName(h.state)},
+                   {"reason", h.detail},
+                   {"source", d.report.source},
                    {"samples", d.samples},
-                   {"errors", d.errors},
+                   {"errors", d.report.errors},
                    {"sample_age_ms", age < 0 ? nlohmann::json(nullptr) : nlohmann::json(age * 1e-6)}};
-  if (h.state == DeviceState::kDeviceError) j["error_code"] = h.error_code;
-  if (d.extra.is_object()) j["counters"] = d.extra;
+  if (h.state == devices::HealthState::kDeviceError) j["error_code"] = h.error_code;
+  if (d.report.has_counters) {
+    const DeviceReport& c = d.report;
+    j["counters"] = {{"frames_dropped", c.frames_dropped},   {"frames_incomplete", c.frames_incomplete},
+                     {"missing_packets", c.missing_packets}, {"resent_packets", c.resent_packets},
+                     {"reconnects", c.reconnects}};
+  }
   return j;
 }
 

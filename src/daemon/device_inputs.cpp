@@ -1,14 +1,12 @@
 #include "tsattitude/daemon/device_inputs.h"
 #include "tsattitude/daemon/sample_timing.h"
 
-#include <sys/eventfd.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 
+#include "sample_mailbox.h"
 #include "tsattitude/base/log.h"
 #include "tsattitude/camera/frame_source.h"
 #include "tsattitude/devices/geocom.h"
@@ -23,11 +21,8 @@ namespace {
 
 constexpr const char* kLog = "tsattituded";
 constexpr double kPi = 3.14159265358979323846;
-constexpr size_t kRing = 64;
 // How often the station's lock is asked for besides the distance's return code.
 constexpr MonoNs kLockCheckNs = 1'000'000'000;
-// A camera that delivers nothing for this long is reported no_data (the source itself declares it lost later).
-constexpr MonoNs kCameraSilentNs = 1'000'000'000;
 
 // A path opens a serial port; HOST:PORT (not starting with '/') a TCP connection (a serial device server).
 std::unique_ptr<serial::ByteTransport> openLink(const formats::SerialDeviceConfig& c) {
@@ -40,25 +35,18 @@ std::unique_ptr<serial::ByteTransport> openLink(const formats::SerialDeviceConfi
   return std::make_unique<serial::SerialPort>(c.port, s);
 }
 
-DeviceState fromDriver(devices::HealthState s) {
-  switch (s) {
-    case devices::HealthState::kNotConnected: return DeviceState::kNotConnected;
-    case devices::HealthState::kNoData: return DeviceState::kNoData;
-    case devices::HealthState::kOutOfRange: return DeviceState::kOutOfRange;
-    case devices::HealthState::kDeviceError: return DeviceState::kDeviceError;
-    case devices::HealthState::kGood: return DeviceState::kGood;
-  }
-  return DeviceState::kNotConnected;
+// The driver's own health, with the failing call's message as the reason (it names the device and the code).
+devices::Health driverHealth(const devices::DeviceBase& d, const std::string& message) {
+  devices::Health h = d.health();
+  if (!message.empty()) h.detail = message;
+  // A failed call on a device that still counts as good (a timeout within stale_after): no data for now.
+  if (h.state == devices::HealthState::kGood) h.state = devices::HealthState::kNoData;
+  return h;
 }
 
-// The driver's own health, with the failing call's message as the reason (it names the device and the code).
-DeviceHealth driverHealth(const devices::DeviceBase& d, const std::string& message) {
-  const devices::Health h = d.health();
-  DeviceHealth out{fromDriver(h.state), h.error_code, message.empty() ? h.detail : message};
-  // A failed call on a device that still counts as good (a timeout within stale_after): no data for now.
-  if (out.state == DeviceState::kGood) out.state = DeviceState::kNoData;
-  return out;
-}
+constexpr devices::HealthState kGood = devices::HealthState::kGood, kNoData = devices::HealthState::kNoData,
+                               kNotConnected = devices::HealthState::kNotConnected,
+                               kOutOfRange = devices::HealthState::kOutOfRange;
 
 const char* spotReason(std::uint32_t flags) {
   if (flags & spot::kSpotNoSpot) return "no spot in the frame";
@@ -76,27 +64,28 @@ std::string fmt(double v) {
 
 }  // namespace
 
+
 DeviceInputs::DeviceInputs(const formats::DaemonConfig& config, FrameQueue& frames, LiveImage* image)
     : config_(config),
+      max_age_ns_(static_cast<MonoNs>(config.max_sample_age_ms * 1e6)),
       frames_(frames),
       image_(image),
       station_source_(config.total_station.protocol + ":" + config.total_station.port),
       inclinometer_source_(config.inclinometer.protocol + ":" + config.inclinometer.port),
       camera_source_(config.camera.source),
-      event_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)),
+      mailbox_(std::make_unique<SampleMailbox>()),
       station_set_up_(config.station) {
-  inclinometer_ring_.items.resize(kRing);
-  station_ring_.items.resize(kRing);
   station_.report.source = station_source_;
   inclinometer_.report.source = inclinometer_source_;
   camera_.report.source = camera_source_;
-  for (Slot* s : {&station_, &inclinometer_, &camera_}) s->report.health = {DeviceState::kNotConnected, 0, "starting"};
+  camera_.report.has_counters = true;
+  for (Slot* s : {&station_, &inclinometer_, &camera_}) s->report.health = {kNotConnected, 0, "starting"};
 }
 
 DeviceInputs::~DeviceInputs() { stop(); }
 
 Status DeviceInputs::start() {
-  if (!event_.valid()) return makeError("devices: eventfd failed");
+  if (!mailbox_->valid()) return makeError("devices: eventfd failed");
   spawn("total station", &DeviceInputs::stationThread);
   spawn("inclinometer", &DeviceInputs::inclinometerThread);
   spawn("camera", &DeviceInputs::cameraThread);
@@ -162,60 +151,49 @@ bool DeviceInputs::pause(int ms) {
   return !stop_cv_.wait_for(lock, std::chrono::milliseconds(ms), [this] { return stop_.load(); });
 }
 
-void DeviceInputs::signal() {
-  const std::uint64_t one = 1;
-  ssize_t n = ::write(event_.get(), &one, sizeof one);
-  (void)n;  // EAGAIN: the counter is already set, the loop is awake anyway
-}
-
-void DeviceInputs::setHealth(Slot& slot, DeviceHealth health, std::uint32_t errors, const char* who) {
+void DeviceInputs::setHealth(Slot& slot, devices::Health health, std::uint32_t errors, const char* who) {
   if (abandoned_) return;  // the service is exiting without this thread
   bool changed;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    changed = slot.report.health.state != health.state || slot.report.health.reason != health.reason;
+    changed = slot.report.health.state != health.state || slot.report.health.detail != health.detail;
     slot.report.errors = errors;
     if (changed) slot.report.health = health;
   }
   if (!changed) return;
-  if (health.state == DeviceState::kGood) {
+  if (health.state == kGood) {
     log::notice(kLog, std::string(who) + " " + slot.report.source + ": good");
   } else {
-    log::warning(kLog, std::string(who) + " " + slot.report.source + ": " + toString(health.state) + ": " + health.reason);
+    log::warning(kLog,
+                 std::string(who) + " " + slot.report.source + ": " + protocolName(health.state) + ": " + health.detail);
   }
 }
 
-void DeviceInputs::drain(const std::function<void(const InclinometerSample&)>& on_inclinometer,
-                         const std::function<void(const StationSample&)>& on_station) {
-  std::uint64_t v;
-  ssize_t n = ::read(event_.get(), &v, sizeof v);  // re-arm first: a push after this wakes the loop again
-  (void)n;
-  for (;;) {
-    InclinometerSample inc;
-    StationSample sta;
-    bool have_inc = false, have_sta = false;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      have_inc = inclinometer_ring_.pop(&inc);
-      have_sta = station_ring_.pop(&sta);
-    }
-    if (!have_inc && !have_sta) return;
-    if (have_inc) on_inclinometer(inc);
-    if (have_sta) on_station(sta);
-  }
+int DeviceInputs::fd() const { return mailbox_->fd(); }
+
+void DeviceInputs::drain(const InclinometerSink& on_inclinometer, const StationSink& on_station) {
+  mailbox_->drain(on_inclinometer, on_station);
 }
+
+std::uint64_t DeviceInputs::droppedSamples() const { return mailbox_->dropped(); }
 
 DeviceReport DeviceInputs::camera() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return camera_.report;
+  DeviceReport r = camera_.report;
+  r.health = applySampleAge(r.health, last_frame_ns_.load(), monotonicNowNs(), max_age_ns_);
+  return r;
 }
 DeviceReport DeviceInputs::inclinometer() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return inclinometer_.report;
+  DeviceReport r = inclinometer_.report;
+  r.health = applySampleAge(r.health, mailbox_->lastInclinometerNs(), monotonicNowNs(), max_age_ns_);
+  return r;
 }
 DeviceReport DeviceInputs::station() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return station_.report;
+  DeviceReport r = station_.report;
+  r.health = applySampleAge(r.health, mailbox_->lastStationNs(), monotonicNowNs(), max_age_ns_);
+  return r;
 }
 
 void DeviceInputs::setStation(const formats::StationConfig& station) {
@@ -225,7 +203,7 @@ void DeviceInputs::setStation(const formats::StationConfig& station) {
   moved_ = false;
 }
 
-DeviceInputs::CheckCounts DeviceInputs::checkCounts() const {
+StationControl::CheckCounts DeviceInputs::checkCounts() const {
   std::lock_guard<std::mutex> lock(check_mutex_);
   return counts_;
 }
@@ -235,91 +213,90 @@ std::optional<ReferenceCheckReport> DeviceInputs::lastCheck() const {
   return last_check_;
 }
 
-bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, bool have_back, double back_hz_rad,
-                                     double back_v_rad) {
-  const formats::ReferenceCheckConfig& rc = *config_.reference_check;
-  checking_ = true;
-  const MonoNs t0 = monotonicNowNs();
-  formats::StationConfig st;
-  std::uint64_t generation;
-  {
-    std::lock_guard<std::mutex> lock(check_mutex_);
-    st = station_set_up_;
-    generation = set_up_generation_;
+// Measures one point on one face: turn to its predicted direction, fine-adjust, a distance.
+bool DeviceInputs::measureFace(devices::GeoComTotalStation& ts, const formats::StationControlPointConfig& p, int face,
+                               double hz_rad, double v_rad, CheckRun& run) {
+  const std::string what = p.point + " face " + std::to_string(face) + ": ";
+  Status s = ts.makePositioning(hz_rad, v_rad);
+  if (!s) {
+    run.error = what + s.message();
+    return false;
   }
-  log::info(kLog, "reference check: turning to " + std::to_string(rc.control_points.size()) + " reference point(s)");
-  (void)ts.stopTracking();  // TMC_STOP, LOCK off: the telescope turns freely
-  std::string error;
-  if (auto s = ts.setUserAtrState(true); !s) error = s.message();
+  if (s = ts.fineAdjust(config_.reference_check->search_rad, config_.reference_check->search_rad); !s) {
+    if (!devices::geocomIsNoTarget(ts.lastError().rc)) {
+      run.error = what + s.message();  // the instrument failing is no evidence that the station moved
+      return false;
+    }
+    // Not at its predicted direction: the station moved more than the search range, or the prism is gone.
+    run.missing.push_back(p.point);
+    log::warning(kLog, "reference check: " + what + "not found: " + s.message());
+    return false;
+  }
+  if (s = ts.doMeasure(1, 1); !s) {  // TMC_DEF_DIST
+    run.error = what + s.message();
+    return false;
+  }
+  auto m = ts.measure();
+  (void)ts.doMeasure(3, 1);  // TMC_CLEAR
+  if (!m || !m->distance_valid) {
+    run.error = what + (m ? std::string("no distance") : m.message());
+    return false;
+  }
+  run.rows.push_back({p.point, face, std::fmod(m->hz_rad + 2 * kPi, 2 * kPi), m->v_rad, m->slope_distance_m, true});
+  return true;
+}
+
+void DeviceInputs::measureReferencePoints(devices::GeoComTotalStation& ts, CheckRun& run) {
+  const formats::ReferenceCheckConfig& rc = *config_.reference_check;
+  const formats::StationConfig& st = run.set_up;
   const Eigen::Vector4d set_up(st.north_m, st.east_m, st.height_m, st.hz_zero_azimuth_deg * kPi / 180);
-  model::ControlPoints control;
-  std::vector<model::FaceObservation> rows;
-  std::vector<std::string> missing;
   for (const auto& p : rc.control_points) {
-    if (!error.empty() || stop_) break;
+    if (!run.error.empty() || stop_) break;
     const model::ControlPoint c{p.north_m, p.east_m, p.height_m, p.target_height_m};
-    control[p.point] = c;
+    run.control[p.point] = c;
     const auto predicted = model::predictObservation(set_up, st.instrument_height_m, c);
     const double hz = std::fmod(predicted.hz_v_d[0] + 2 * kPi, 2 * kPi), v = predicted.hz_v_d[1];
     for (int face = 1; face <= rc.faces; ++face) {
       const double to_hz = face == 1 ? hz : std::fmod(hz + kPi, 2 * kPi), to_v = face == 1 ? v : 2 * kPi - v;
-      const std::string what = p.point + " face " + std::to_string(face) + ": ";
-      Status s = ts.makePositioning(to_hz, to_v);
-      if (!s) {
-        error = what + s.message();
-        break;
-      }
-      if (s = ts.fineAdjust(rc.search_rad, rc.search_rad); !s) {
-        if (!devices::geocomIsNoTarget(ts.lastError().rc)) {
-          error = what + s.message();  // the instrument failing is no evidence that the station moved
-          break;
-        }
-        // Not at its predicted direction: the station moved more than the search range, or the prism is gone.
-        missing.push_back(p.point);
-        log::warning(kLog, "reference check: " + what + "not found: " + s.message());
-        break;
-      }
-      if (s = ts.doMeasure(1, 1); !s) {  // TMC_DEF_DIST
-        error = what + s.message();
-        break;
-      }
-      auto m = ts.measure();
-      (void)ts.doMeasure(3, 1);  // TMC_CLEAR
-      if (!m || !m->distance_valid) {
-        error = what + (m ? std::string("no distance") : m.message());
-        break;
-      }
-      rows.push_back({p.point, face, std::fmod(m->hz_rad + 2 * kPi, 2 * kPi), m->v_rad, m->slope_distance_m, true});
+      if (!measureFace(ts, p, face, to_hz, to_v, run)) break;
     }
   }
+}
+
+ReferenceCheckReport DeviceInputs::judge(const CheckRun& run) const {
+  const formats::ReferenceCheckConfig& rc = *config_.reference_check;
+  const formats::StationConfig& st = run.set_up;
   // Rows of a point not found on one face are left out; the point is reported as failed.
   std::vector<model::FaceObservation> complete;
-  for (const auto& r : rows) {
+  for (const auto& r : run.rows) {
     bool gone = false;
-    for (const auto& m : missing) gone = gone || m == r.point;
+    for (const auto& m : run.missing) gone = gone || m == r.point;
     if (!gone) complete.push_back(r);
   }
   ReferenceCheckReport report;
   report.utc_ns = wallNowNs();
+  std::string error = run.error;
   auto reduced = model::reduceFaces(complete);
   if (!reduced && error.empty()) error = reduced.message();
   if (reduced) {
+    constexpr double kArcsecToRad = kPi / 180 / 3600;
     model::ReferenceCheckOptions o;
-    o.angle_sigma_rad = config_.noise.station_angle_sigma_arcsec * kPi / 180 / 3600;
+    o.angle_sigma_rad = config_.noise.station_angle_sigma_arcsec * kArcsecToRad;
     o.distance_sigma_m = config_.noise.distance_sigma_mm * 1e-3;
     o.distance_sigma_ppm = config_.noise.distance_sigma_ppm;
     o.instrument_height_m = st.instrument_height_m;
     if (st.sigma) {
       o.station_sigma = Eigen::Vector4d(st.sigma->north_m, st.sigma->east_m, st.sigma->height_m,
-                                        st.sigma->hz_zero_azimuth_arcsec * kPi / 180 / 3600);
+                                        st.sigma->hz_zero_azimuth_arcsec * kArcsecToRad);
     }
-    o.hz_tolerance_rad = rc.hz_arcsec * kPi / 180 / 3600;
-    o.v_tolerance_rad = rc.v_arcsec * kPi / 180 / 3600;
+    o.hz_tolerance_rad = rc.hz_arcsec * kArcsecToRad;
+    o.v_tolerance_rad = rc.v_arcsec * kArcsecToRad;
     o.distance_tolerance_m = rc.distance_mm * 1e-3;
     o.k_sigma = rc.k_sigma;
-    report.result = model::checkReferences(set_up, control, *reduced, o);
+    const Eigen::Vector4d set_up(st.north_m, st.east_m, st.height_m, st.hz_zero_azimuth_deg * kPi / 180);
+    report.result = model::checkReferences(set_up, run.control, *reduced, o);
   }
-  for (const auto& m : missing) {
+  for (const auto& m : run.missing) {
     model::ReferencePointCheck c;
     c.point = m;
     c.passed = false;
@@ -329,10 +306,73 @@ bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, bool have_
   }
   report.error = error;
   report.passed = error.empty() && report.result.passed;
+  return report;
+}
+
+namespace {
+
+std::string checkSummary(const ReferenceCheckReport& report) {
+  constexpr double kRadToArcsec = 180 / kPi * 3600;
+  std::string summary;
+  for (const auto& c : report.result.points) {
+    char b[200];
+    std::snprintf(b, sizeof b, "%s%s ΔHz %.1f″ ΔV %.1f″ Δd %.1f mm%s%s", summary.empty() ? "" : "; ", c.point.c_str(),
+                  c.dhz_rad * kRadToArcsec, c.dv_rad * kRadToArcsec, c.dd_m * 1000, c.passed ? "" : ": ", c.why.c_str());
+    summary += b;
+  }
+  if (report.result.has_shift) {
+    const auto& x = report.result.shift;
+    char b[160];
+    std::snprintf(b, sizeof b, "; implied station shift N %.1f E %.1f H %.1f mm, turn %.1f″", x[0] * 1000, x[1] * 1000,
+                  x[2] * 1000, x[3] * kRadToArcsec);
+    summary += b;
+  }
+  return summary;
+}
+
+}  // namespace
+
+void DeviceInputs::recordCheck(const ReferenceCheckReport& report, std::uint64_t generation) {
+  {
+    std::lock_guard<std::mutex> lock(check_mutex_);
+    ++counts_.checks;
+    if (!report.passed) ++counts_.failed;
+    last_check_ = report;
+    // A set-up loaded while the check ran is not judged by a check of the old one.
+    if (!report.passed && report.error.empty() && generation == set_up_generation_) moved_ = true;
+  }
+  const std::string summary = checkSummary(report);
+  if (report.passed) {
+    log::notice(kLog, "reference check passed in " + fmt(report.duration_s) + " s: " + summary);
+  } else if (!report.error.empty()) {
+    log::warning(kLog, "reference check not completed: " + report.error + (summary.empty() ? "" : "; " + summary) +
+                           " (the set-up is not judged; the next check is due in " +
+                           fmt(config_.reference_check->every_s) + " s)");
+  } else {
+    log::error(kLog, "reference check FAILED (the station moved?) in " + fmt(report.duration_s) + " s: " + summary +
+                         "; poses flagged station_moved until a new set-up is loaded");
+  }
+}
+
+bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, const Tracking& t) {
+  checking_ = true;
+  const MonoNs t0 = monotonicNowNs();
+  CheckRun run;
+  {
+    std::lock_guard<std::mutex> lock(check_mutex_);
+    run.set_up = station_set_up_;
+    run.generation = set_up_generation_;
+  }
+  log::info(kLog, "reference check: turning to " + std::to_string(config_.reference_check->control_points.size()) +
+                      " reference point(s)");
+  (void)ts.stopTracking();  // TMC_STOP, LOCK off: the telescope turns freely
+  if (auto s = ts.setUserAtrState(true); !s) run.error = s.message();
+  measureReferencePoints(ts, run);
+  ReferenceCheckReport report = judge(run);
   // Back to the sensor's prism, and tracking again.
   bool tracking = false;
-  if (have_back) {
-    if (auto s = ts.makePositioning(back_hz_rad, back_v_rad); !s) {
+  if (t.have_back) {
+    if (auto s = ts.makePositioning(t.back_hz_rad, t.back_v_rad); !s) {
       log::warning(kLog, "reference check: could not turn back to the sensor's prism: " + s.message());
     }
   }
@@ -342,153 +382,130 @@ bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, bool have_
     log::warning(kLog, "reference check: tracking not set up again yet: " + s.message());
   }
   report.duration_s = (monotonicNowNs() - t0) * 1e-9;
-  std::string summary;
-  for (const auto& c : report.result.points) {
-    char b[200];
-    std::snprintf(b, sizeof b, "%s%s ΔHz %.1f″ ΔV %.1f″ Δd %.1f mm%s%s", summary.empty() ? "" : "; ", c.point.c_str(),
-                  c.dhz_rad * 180 / kPi * 3600, c.dv_rad * 180 / kPi * 3600, c.dd_m * 1000, c.passed ? "" : ": ",
-                  c.why.c_str());
-    summary += b;
-  }
-  if (report.result.has_shift) {
-    char b[160];
-    std::snprintf(b, sizeof b, "; implied station shift N %.1f E %.1f H %.1f mm, turn %.1f″", report.result.shift[0] * 1000,
-                  report.result.shift[1] * 1000, report.result.shift[2] * 1000, report.result.shift[3] * 180 / kPi * 3600);
-    summary += b;
-  }
-  {
-    std::lock_guard<std::mutex> lock(check_mutex_);
-    ++counts_.checks;
-    if (!report.passed) ++counts_.failed;
-    last_check_ = report;
-    // A set-up loaded while the check ran is not judged by a check of the old one.
-    if (!report.passed && report.error.empty() && generation == set_up_generation_) moved_ = true;
-  }
-  if (report.passed) {
-    log::notice(kLog, "reference check passed in " + fmt(report.duration_s) + " s: " + summary);
-  } else if (!report.error.empty()) {
-    log::warning(kLog, "reference check not completed: " + report.error + (summary.empty() ? "" : "; " + summary) +
-                           " (the set-up is not judged; the next check is due in " + fmt(rc.every_s) + " s)");
-  } else {
-    log::error(kLog, "reference check FAILED (the station moved?) in " + fmt(report.duration_s) + " s: " + summary +
-                         (error.empty() ? "" : "; " + error) + "; poses flagged station_moved until a new set-up is loaded");
-  }
+  recordCheck(report, run.generation);
   checking_ = false;
   return tracking;
+}
+
+DeviceInputs::Step DeviceInputs::setUpTracking(devices::GeoComTotalStation& ts, Tracking& t) {
+  if (t.tracking) return Step::kGoOn;
+  // B §1.8: LOCK (ATR with it), FineAdjust onto the prism, LockIn, EDM tracking mode, continuous distance.
+  Status s = ts.startTracking();
+  if (!s) {
+    const bool connected = ts.health().state != kNotConnected;
+    setHealth(station_,
+              connected ? devices::Health{kNoData, 0, "not locked on the prism: " + s.message()}
+                        : driverHealth(ts, s.message()),
+              static_cast<std::uint32_t>(ts.errorCount()), "total station");
+    return pause(connected ? 200 : 100) ? Step::kRetry : Step::kStop;
+  }
+  t.tracking = true;
+  t.next_lock_check_ns = monotonicNowNs() + kLockCheckNs;
+  log::notice(kLog, "total station " + station_source_ + ": tracking the prism (LOCK, ATR, EDM continuous)");
+  return Step::kGoOn;
+}
+
+bool DeviceInputs::plausible(const devices::StationSample& m, std::uint32_t errors) {
+  if (!(m.hz_rad >= 0 && m.hz_rad < 2 * kPi) || !(m.v_rad >= 0 && m.v_rad <= kPi)) {
+    setHealth(station_,
+              {kOutOfRange, 0, "angles outside their range: Hz " + fmt(m.hz_rad) + " rad, V " + fmt(m.v_rad) + " rad"},
+              errors, "total station");
+    return false;
+  }
+  // No distance with return code 0: the instrument says the distance is good, but it is not positive.
+  const bool corrupt = !m.distance_valid && m.return_code == 0;
+  const bool beyond = m.distance_valid && !(m.slope_distance_m >= kMinSlopeDistanceM &&
+                                            m.slope_distance_m <= kMaxSlopeDistanceM);
+  if (corrupt || beyond) {
+    setHealth(station_,
+              {kOutOfRange, 0, "slope distance " + fmt(m.slope_distance_m) + " m outside [" + fmt(kMinSlopeDistanceM) +
+                                   ", " + fmt(kMaxSlopeDistanceM) + "] m"},
+              errors, "total station");
+    return false;
+  }
+  return true;
+}
+
+void DeviceInputs::checkLock(devices::GeoComTotalStation& ts, Tracking& t, MonoNs now) {
+  if (now < t.next_lock_check_ns) return;
+  t.next_lock_check_ns = now + kLockCheckNs;
+  auto lock = ts.lockStatus();
+  if (lock && *lock != devices::LockStatus::kLockedIn) {
+    setHealth(station_,
+              {kNoData, 0, std::string("not locked on the prism (") + devices::toString(*lock) + "); re-acquiring"},
+              static_cast<std::uint32_t>(ts.errorCount()), "total station");
+    t.tracking = false;
+  }
+}
+
+DeviceInputs::Step DeviceInputs::measureStation(devices::GeoComTotalStation& ts, Tracking& t,
+                                                RoundTripFloor& rtt_floor) {
+  auto errors = [&ts] { return static_cast<std::uint32_t>(ts.errorCount()); };
+  const MonoNs t0 = monotonicNowNs();
+  auto m = ts.measure();
+  const MonoNs t1 = monotonicNowNs();
+  if (!m) {
+    setHealth(station_, driverHealth(ts, m.message()), errors(), "total station");
+    if (ts.health().state == kNotConnected) {
+      t.tracking = false;  // after a reconnect the instrument may have restarted: set it up again
+      if (!pause(50)) return Step::kStop;
+    }
+    return Step::kGoOn;
+  }
+  if (!plausible(*m, errors())) return Step::kGoOn;
+  StationSample s;
+  const Stamp at = polledStamp(config_.total_station.timing, t0, t1, rtt_floor.add(t1 - t0));
+  s.t_ns = at.t_ns;
+  s.sigma_t_ns = at.sigma_ns;
+  s.hz_rad = m->hz_rad;
+  s.v_rad = m->v_rad;
+  s.slope_distance_m = m->slope_distance_m;
+  s.source = station_source_.c_str();
+  s.error_count = errors();
+  s.locked = m->distance_valid;
+  mailbox_->push(s);
+  if (!m->distance_valid) {
+    // No distance (1285 and the like: the lock is lost, or the EDM has nothing yet). The angles went on as an
+    // unlocked sample, so poses are flagged not locked rather than stale, and the lock is asked for.
+    auto lock = ts.lockStatus();
+    if (lock && *lock == devices::LockStatus::kLockedIn) return Step::kGoOn;  // the EDM's first distance is on its way
+    setHealth(station_,
+              {kNoData, m->return_code,
+               std::string("not locked on the prism (") + (lock ? devices::toString(*lock) : "lock status unknown") +
+                   ", return code " + std::to_string(m->return_code) + "); re-acquiring"},
+              errors(), "total station");
+    t.tracking = false;
+    return Step::kGoOn;
+  }
+  t.have_back = true;
+  t.back_hz_rad = m->hz_rad;
+  t.back_v_rad = m->v_rad;
+  setHealth(station_, {kGood, 0, "locked on the prism"}, errors(), "total station");
+  checkLock(ts, t, t1);
+  return Step::kGoOn;
 }
 
 void DeviceInputs::stationThread() {
   RoundTripFloor rtt_floor;  // for the stamps (sample_timing.h)
   devices::GeoComOptions options;
   devices::GeoComTotalStation ts(openLink(config_.total_station), options);
-  bool tracking = false;
-  MonoNs next_lock_check = 0;
   const MonoNs check_every_ns =
       config_.reference_check ? static_cast<MonoNs>(config_.reference_check->every_s * 1e9) : 0;
-  MonoNs next_check = monotonicNowNs() + check_every_ns;
-  bool have_back = false;
-  double back_hz = 0, back_v = 0;  // the sensor's prism's last direction
-  auto push = [this](const StationSample& s) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (station_ring_.push(s)) dropped_.fetch_add(1);
-    }
-    signal();
-  };
-  auto errors = [&ts] { return static_cast<std::uint32_t>(ts.errorCount()); };
+  Tracking t;
+  t.next_check_ns = monotonicNowNs() + check_every_ns;
   while (!stop_) {
     // Only once the sensor's prism has been tracked: the check must know where to turn back to.
-    if (config_.reference_check && have_back && (check_requested_.exchange(false) || monotonicNowNs() >= next_check)) {
-      tracking = runReferenceCheck(ts, have_back, back_hz, back_v);
-      next_check = monotonicNowNs() + check_every_ns;
-      if (tracking) next_lock_check = monotonicNowNs() + kLockCheckNs;
+    if (config_.reference_check && t.have_back &&
+        (check_requested_.exchange(false) || monotonicNowNs() >= t.next_check_ns)) {
+      t.tracking = runReferenceCheck(ts, t);
+      t.next_check_ns = monotonicNowNs() + check_every_ns;
+      if (t.tracking) t.next_lock_check_ns = monotonicNowNs() + kLockCheckNs;
       continue;
     }
-    if (!tracking) {
-      // B §1.8: LOCK (ATR with it), FineAdjust onto the prism, LockIn, EDM tracking mode, continuous distance.
-      Status s = ts.startTracking();
-      if (!s) {
-        const bool connected = ts.health().state != devices::HealthState::kNotConnected;
-        setHealth(station_, connected ? DeviceHealth{DeviceState::kNoData, 0, "not locked on the prism: " + s.message()}
-                                      : driverHealth(ts, s.message()),
-                  errors(), "total station");
-        if (!pause(connected ? 200 : 100)) break;
-        continue;
-      }
-      tracking = true;
-      next_lock_check = monotonicNowNs() + kLockCheckNs;
-      log::notice(kLog, "total station " + station_source_ + ": tracking the prism (LOCK, ATR, EDM continuous)");
-    }
-    const MonoNs t0 = monotonicNowNs();
-    auto m = ts.measure();
-    const MonoNs t1 = monotonicNowNs();
-    if (!m) {
-      setHealth(station_, driverHealth(ts, m.message()), errors(), "total station");
-      if (ts.health().state == devices::HealthState::kNotConnected) {
-        tracking = false;  // after a reconnect the instrument may have restarted: set it up again
-        if (!pause(50)) break;
-      }
-      continue;
-    }
-    StationSample s;
-    const Stamp at = polledStamp(config_.total_station.timing, t0, t1, rtt_floor.add(t1 - t0));
-    s.t_ns = at.t_ns;
-    s.sigma_t_ns = at.sigma_ns;
-    s.hz_rad = m->hz_rad;
-    s.v_rad = m->v_rad;
-    s.slope_distance_m = m->slope_distance_m;
-    s.source = station_source_.c_str();
-    s.error_count = errors();
-    if (!(m->hz_rad >= 0 && m->hz_rad < 2 * kPi) || !(m->v_rad >= 0 && m->v_rad <= kPi)) {
-      setHealth(station_, {DeviceState::kOutOfRange, 0, "angles outside their range: Hz " + fmt(m->hz_rad) +
-                                                            " rad, V " + fmt(m->v_rad) + " rad"},
-                errors(), "total station");
-      continue;
-    }
-    if (!m->distance_valid && m->return_code == 0) {
-      // The instrument says the distance is good, but it is not positive: a corrupt reading.
-      setHealth(station_, {DeviceState::kOutOfRange, 0, "slope distance " + fmt(m->slope_distance_m) + " m outside [" +
-                                                            fmt(kMinSlopeDistanceM) + ", " + fmt(kMaxSlopeDistanceM) + "] m"},
-                errors(), "total station");
-      continue;
-    }
-    if (!m->distance_valid) {
-      // No distance (1285 and the like: the lock is lost, or the EDM has nothing yet). The angles go on as an
-      // unlocked sample, so poses are flagged not locked rather than stale, and the lock is asked for.
-      s.locked = false;
-      push(s);
-      auto lock = ts.lockStatus();
-      if (lock && *lock == devices::LockStatus::kLockedIn) continue;  // the EDM's first distance is on its way
-      setHealth(station_, {DeviceState::kNoData, m->return_code,
-                           std::string("not locked on the prism (") +
-                               (lock ? devices::toString(*lock) : "lock status unknown") + ", return code " +
-                               std::to_string(m->return_code) + "); re-acquiring"},
-                errors(), "total station");
-      tracking = false;
-      continue;
-    }
-    if (!(m->slope_distance_m >= kMinSlopeDistanceM && m->slope_distance_m <= kMaxSlopeDistanceM)) {
-      setHealth(station_, {DeviceState::kOutOfRange, 0, "slope distance " + fmt(m->slope_distance_m) + " m outside [" +
-                                                            fmt(kMinSlopeDistanceM) + ", " + fmt(kMaxSlopeDistanceM) + "] m"},
-                errors(), "total station");
-      continue;
-    }
-    s.locked = true;
-    push(s);
-    have_back = true;
-    back_hz = m->hz_rad;
-    back_v = m->v_rad;
-    setHealth(station_, {DeviceState::kGood, 0, "locked on the prism"}, errors(), "total station");
-    if (t1 >= next_lock_check) {
-      next_lock_check = t1 + kLockCheckNs;
-      auto lock = ts.lockStatus();
-      if (lock && *lock != devices::LockStatus::kLockedIn) {
-        setHealth(station_, {DeviceState::kNoData, 0, std::string("not locked on the prism (") +
-                                                          devices::toString(*lock) + "); re-acquiring"},
-                  errors(), "total station");
-        tracking = false;
-      }
-    }
+    const Step setup = setUpTracking(ts, t);
+    if (setup == Step::kStop) break;
+    if (setup == Step::kRetry) continue;
+    if (measureStation(ts, t, rtt_floor) == Step::kStop) break;
   }
   (void)ts.stopTracking();
 }
@@ -508,7 +525,7 @@ void DeviceInputs::inclinometerThread() {
     const MonoNs t1 = monotonicNowNs();
     if (!r) {
       setHealth(inclinometer_, driverHealth(inc, r.message()), errors(), "inclinometer");
-      if (inc.health().state == devices::HealthState::kNotConnected && !pause(50)) break;
+      if (inc.health().state == kNotConnected && !pause(50)) break;
       continue;
     }
     InclinometerSample s;
@@ -519,13 +536,61 @@ void DeviceInputs::inclinometerThread() {
     s.mu_rad = r->y_rad;
     s.source = inclinometer_source_.c_str();
     s.error_count = errors();
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (inclinometer_ring_.push(s)) dropped_.fetch_add(1);
-    }
-    signal();
-    setHealth(inclinometer_, {DeviceState::kGood, 0, "reading"}, errors(), "inclinometer");
+    mailbox_->push(s);
+    setHealth(inclinometer_, {kGood, 0, "reading"}, errors(), "inclinometer");
   }
+}
+
+bool DeviceInputs::openCamera(const camera::SourceConfig& spec, std::unique_ptr<camera::FrameSource>& source,
+                              std::uint32_t& errors) {
+  auto opened = camera::openFrameSource(spec);
+  Status started = opened ? (*opened)->start() : Status(opened.error());
+  if (!started) {
+    ++errors;
+    setHealth(camera_, {kNotConnected, 0, started.message()}, errors, "camera");
+    return false;
+  }
+  source = std::move(*opened);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    camera_.report.detail = source->describe();
+  }
+  setHealth(camera_, {kNoData, 0, "streaming, no frame yet"}, errors, "camera");
+  return true;
+}
+
+SpotSample DeviceInputs::spotSample(const camera::Frame& frame, const spot::SpotResult& r, double exposure_ns,
+                                    DeviceClockMapper& device_clock) const {
+  SpotSample s;
+  FrameTimingInput timing;
+  timing.device_timestamp_ns = frame.device_timestamp_ns;
+  timing.host_completion_ns = frame.host_timestamp_ns;
+  timing.exposure_ns = exposure_ns;
+  timing.payload_bytes = frame.stride_bytes * static_cast<std::size_t>(frame.height);
+  timing.realtime_minus_mono_ns = wallNowNs() - monotonicNowNs();
+  const Stamp at = exposureMidpoint(config_.camera.timing, timing, device_clock);
+  s.t_ns = at.t_ns;
+  s.sigma_t_ns = at.sigma_ns;
+  s.valid = r.valid();
+  if (s.valid) {
+    s.u_px = r.u_px;
+    s.v_px = r.v_px;
+    s.sigma_u_px = r.sigma_u_px;
+    s.sigma_v_px = r.sigma_v_px;
+  } else {
+    s.reason = spotReason(r.flags);
+  }
+  return s;
+}
+
+void DeviceInputs::copyCameraCounters(const camera::FrameSource& source) {
+  const camera::SourceStats st = source.stats();
+  std::lock_guard<std::mutex> lock(mutex_);
+  camera_.report.frames_dropped = st.frames_dropped;
+  camera_.report.frames_incomplete = st.frames_incomplete;
+  camera_.report.missing_packets = st.missing_packets;
+  camera_.report.resent_packets = st.resent_packets;
+  camera_.report.reconnects = st.reconnects;
 }
 
 void DeviceInputs::cameraThread() {
@@ -534,93 +599,50 @@ void DeviceInputs::cameraThread() {
   std::unique_ptr<camera::FrameSource> source;
   double exposure_ns = 0;
   DeviceClockMapper device_clock;
-  MonoNs last_frame_ns = 0;
   std::uint64_t seq = 0;
   std::uint32_t errors = 0;
   auto spec = camera::parseSourceSpec(config_.camera.source);
   while (!stop_) {
     if (!spec) {
-      setHealth(camera_, {DeviceState::kNotConnected, 0, spec.message()}, errors, "camera");
+      setHealth(camera_, {kNotConnected, 0, spec.message()}, errors, "camera");
       if (!pause(1000)) break;
       continue;
     }
     if (!source) {
-      auto opened = camera::openFrameSource(*spec);
-      Status started = opened ? (*opened)->start() : Status(opened.error());
-      if (!started) {
-        ++errors;
-        setHealth(camera_, {DeviceState::kNotConnected, 0, started.message()}, errors, "camera");
+      if (!openCamera(*spec, source, errors)) {
         if (!pause(1000)) break;
         continue;
       }
-      source = std::move(*opened);
       auto exposure = source->exposureUs();
       exposure_ns = exposure ? *exposure * 1000.0 : 0.0;
       device_clock.reset();  // a reconnected camera may have restarted its clock
-      last_frame_ns = monotonicNowNs();
       finder.reset();
-      std::lock_guard<std::mutex> lock(mutex_);
-      camera_.report.detail = source->describe();
     }
     auto f = source->nextFrame(200'000'000);
-    const MonoNs now = monotonicNowNs();
     if (!f) {
       ++errors;
-      setHealth(camera_, {DeviceState::kNotConnected, 0, f.message()}, errors, "camera");
+      setHealth(camera_, {kNotConnected, 0, f.message()}, errors, "camera");
       finder.reset();
       if (!pause(100)) break;
       continue;
     }
-    if (!*f) {
-      if (now - last_frame_ns > kCameraSilentNs) {
-        setHealth(camera_, {DeviceState::kNoData, 0, "no frame for " + std::to_string((now - last_frame_ns) / 1'000'000) +
-                                                         " ms (" + std::string(camera::sourceStateName(source->state())) + ")"},
-                  errors, "camera");
-      }
-      continue;
-    }
-    last_frame_ns = now;
-    const camera::Frame& frame = **f;
-    const spot::SpotResult r = finder.find(frame.view());
+    if (!*f) continue;  // no frame yet: the age rule (input_source.h) says no_data once it lasts
+    const MonoNs now = monotonicNowNs();
+    const spot::SpotResult r = finder.find((*f)->view());
     // At most 5 times a second a copy of the region around the spot (microseconds); never an encoding here.
-    if (image_ != nullptr) image_->offer(frame.view(), r, seq + 1, now);
-    SpotSample s;
+    if (image_ != nullptr) image_->offer((*f)->view(), r, seq + 1, now);
+    SpotSample s = spotSample(**f, r, exposure_ns, device_clock);
     s.frame_seq = ++seq;
-    FrameTimingInput timing;
-    timing.device_timestamp_ns = frame.device_timestamp_ns;
-    timing.host_completion_ns = frame.host_timestamp_ns;
-    timing.exposure_ns = exposure_ns;
-    timing.payload_bytes = frame.stride_bytes * static_cast<std::size_t>(frame.height);
-    timing.realtime_minus_mono_ns = wallNowNs() - monotonicNowNs();
-    const Stamp at = exposureMidpoint(config_.camera.timing, timing, device_clock);
-    s.t_ns = at.t_ns;
-    s.sigma_t_ns = at.sigma_ns;
-    s.valid = r.valid();
-    if (s.valid) {
-      s.u_px = r.u_px;
-      s.v_px = r.v_px;
-      s.sigma_u_px = r.sigma_u_px;
-      s.sigma_v_px = r.sigma_v_px;
-    } else {
-      s.reason = spotReason(r.flags);
-    }
     f->reset();  // the buffer goes back to the pool before the hand-over
-    if ((seq & 15) == 0) {
-      const camera::SourceStats st = source->stats();
-      std::lock_guard<std::mutex> lock(mutex_);
-      camera_.report.frames_dropped = st.frames_dropped;
-      camera_.report.frames_incomplete = st.frames_incomplete;
-      camera_.report.missing_packets = st.missing_packets;
-      camera_.report.resent_packets = st.resent_packets;
-      camera_.report.reconnects = st.reconnects;
-    }
+    if ((seq & 15) == 0) copyCameraCounters(*source);
     s.delivered_ns = monotonicNowNs();
     {
       std::lock_guard<std::mutex> handover(handover_mutex_);
       if (abandoned_) break;
       frames_.push(s);
     }
-    setHealth(camera_, {DeviceState::kGood, 0, "streaming"}, errors, "camera");
+    last_frame_ns_ = s.t_ns;
+    setHealth(camera_, {kGood, 0, "streaming"}, errors, "camera");
   }
   if (source) (void)source->stop();
 }

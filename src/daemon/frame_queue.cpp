@@ -7,17 +7,6 @@
 
 namespace tsattitude::daemon {
 
-const char* toString(DeviceState state) {
-  switch (state) {
-    case DeviceState::kNotConnected: return "not_connected";
-    case DeviceState::kNoData: return "no_data";
-    case DeviceState::kOutOfRange: return "out_of_range";
-    case DeviceState::kDeviceError: return "device_error";
-    case DeviceState::kGood: return "good";
-  }
-  return "unknown";
-}
-
 FrameQueue::FrameQueue(int capacity)
     : ring_(static_cast<size_t>(capacity > 0 ? capacity : 1)), event_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {}
 

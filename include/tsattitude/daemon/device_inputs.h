@@ -3,6 +3,7 @@
 // frame up to its timeout); the event loop never calls a driver. The threads hand their samples over without
 // blocking the loop: spot samples through the FrameQueue, instrument samples through a small mailbox (a fixed
 // ring per instrument behind a mutex held for a copy, and an eventfd the loop watches), health as a snapshot.
+// It is the InputSource of `source: devices` and the StationControl of its total station (input_source.h).
 //
 //  * Total station (GeoCOM): set up for tracking as docs/devices.md B §1.8 says (LOCK on, which switches ATR on;
 //    AUT_FineAdjust onto the prism; AUT_LockIn; EDM continuous tracking mode; TMC_DoMeasure TMC_DEF_DIST), then
@@ -18,7 +19,10 @@
 //    is where the station turns back to); reference prisms must lie beyond AUT_FineAdjust's tracking range
 //    (0.08 rad) from the sensor's prism, or the re-lock could take one of them.
 //  * Inclinometer: one poll per reading, as fast as the sensor answers.
-//  * Camera: FrameSource (reconnects by itself after the camera vanishes) → SpotFinder → FrameQueue.
+//  * Camera: FrameSource (reconnects by itself after the camera vanishes) → SpotFinder → FrameQueue. Its health
+//    is the source's: not_connected while it cannot be opened or is lost (the source declares it lost after
+//    lost_after_ns without a frame, and reconnects), good while it streams; a camera that streams no frame is
+//    no_data by the age rule every device shares (input_source.h), not by a limit of its own.
 //
 // Timestamps (host CLOCK_MONOTONIC): a polled instrument's sample is stamped at the midpoint of request and
 // reply (error at most half the round trip, ≈ 10 ms for the station); a frame at its host completion time minus
@@ -38,25 +42,37 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
-#include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "tsattitude/base/unique_fd.h"
 #include "tsattitude/daemon/frame_queue.h"
-#include "tsattitude/daemon/inputs.h"
+#include "tsattitude/daemon/input_source.h"
 #include "tsattitude/daemon/live_image.h"
 #include "tsattitude/formats/daemon_config.h"
 #include "tsattitude/model/reference_check.h"
 
+namespace tsattitude::camera {
+class FrameSource;
+struct Frame;
+struct SourceConfig;
+}  // namespace tsattitude::camera
 namespace tsattitude::devices {
 class GeoComTotalStation;
+struct StationSample;
+}  // namespace tsattitude::devices
+namespace tsattitude::spot {
+struct SpotResult;
 }
 
 namespace tsattitude::daemon {
+
+class SampleMailbox;
+class DeviceClockMapper;
+class RoundTripFloor;
 
 // 10 km: beyond any total station's range on a prism (a TS15 measures to 3.5 km on one); a reading beyond is a
 // corrupt frame.
@@ -65,115 +81,100 @@ inline constexpr double kMaxSlopeDistanceM = 10000.0;
 // zero or corrupt reading.
 inline constexpr double kMinSlopeDistanceM = 0.5;
 
-// One reference check's outcome. A point whose prism is not found at its predicted direction fails (the station
-// moved more than the search range). `error`: the instrument failed during the check; such a check is not
-// passed, but it does not judge the set-up (moved() stays as it was).
-struct ReferenceCheckReport {
-  std::int64_t utc_ns = 0;
-  double duration_s = 0;
-  bool passed = false;
-  std::string error;
-  model::ReferenceCheckResult result;
-};
-
-struct DeviceReport {
-  DeviceHealth health;
-  std::string source;
-  std::uint32_t errors = 0;
-  std::string detail;  // the camera's describe()
-  // The camera's counters (FrameSource stats): frames lost between camera and consumer, incomplete frames,
-  // GigE packets never received and received after a resend request, reconnections.
-  std::uint64_t frames_dropped = 0, frames_incomplete = 0, missing_packets = 0, resent_packets = 0, reconnects = 0;
-};
-
-class DeviceInputs {
+class DeviceInputs final : public InputSource, public StationControl {
  public:
   // image: when not null, every frame is offered to it (the live view's camera image; it copies at a bounded rate).
   DeviceInputs(const formats::DaemonConfig& config, FrameQueue& frames, LiveImage* image = nullptr);
-  ~DeviceInputs();
+  ~DeviceInputs() override;
   DeviceInputs(const DeviceInputs&) = delete;
   DeviceInputs& operator=(const DeviceInputs&) = delete;
 
-  Status start();
+  Status start() override;
   // True when every thread has ended (joined); false when some were still inside a driver call after budget_ms
   // (they are named in the log and detached; see Lifetime). budget_ms < 0: wait for all, however long.
-  bool stop(int budget_ms = -1);
+  bool stop(int budget_ms = -1) override;
 
-  // Readable while instrument samples wait; drain() hands each to its callback (oldest first) and re-arms it.
-  int fd() const { return event_.get(); }
-  void drain(const std::function<void(const InclinometerSample&)>& on_inclinometer,
-             const std::function<void(const StationSample&)>& on_station);
+  int fd() const override;
+  void drain(const InclinometerSink& on_inclinometer, const StationSink& on_station) override;
 
-  DeviceReport camera() const;
-  DeviceReport inclinometer() const;
-  DeviceReport station() const;
-  std::uint64_t droppedSamples() const { return dropped_.load(); }
+  DeviceReport camera() const override;
+  DeviceReport inclinometer() const override;
+  DeviceReport station() const override;
+  std::uint64_t droppedSamples() const override;
+  StationControl* stationControl() override { return this; }
 
   // The reference check (any thread).
-  void requestReferenceCheck() { check_requested_ = true; }
-  bool checking() const { return checking_.load(); }
-  bool moved() const { return moved_.load(); }
-  // A new set-up: the checks predict from it, and moved() is cleared.
-  void setStation(const formats::StationConfig& station);
-  struct CheckCounts {
-    std::uint64_t checks = 0, failed = 0;
-  };
-  CheckCounts checkCounts() const;
-  std::optional<ReferenceCheckReport> lastCheck() const;
+  void requestReferenceCheck() override { check_requested_ = true; }
+  bool checking() const override { return checking_.load(); }
+  bool moved() const override { return moved_.load(); }
+  void setStation(const formats::StationConfig& station) override;
+  CheckCounts checkCounts() const override;
+  std::optional<ReferenceCheckReport> lastCheck() const override;
 
  private:
-  // A bounded FIFO of samples (capacity items.size()), under mutex_: a push when full drops the oldest.
-  template <typename T>
-  struct Ring {
-    std::vector<T> items;
-    size_t head = 0, size = 0;
-    // True when the oldest sample was dropped to make room.
-    bool push(const T& s) {
-      const bool full = size == items.size();
-      if (full) {
-        head = (head + 1) % items.size();
-        --size;
-      }
-      items[(head + size) % items.size()] = s;
-      ++size;
-      return full;
-    }
-    bool pop(T* out) {
-      if (size == 0) return false;
-      *out = items[head];
-      head = (head + 1) % items.size();
-      --size;
-      return true;
-    }
-  };
   struct Slot {
     DeviceReport report;
     bool logged_good = false;
   };
+  // The station thread's state between two measurements.
+  struct Tracking {
+    bool tracking = false;
+    MonoNs next_lock_check_ns = 0;
+    MonoNs next_check_ns = 0;
+    bool have_back = false;  // the sensor's prism has been tracked: (back_hz_rad, back_v_rad) is its direction
+    double back_hz_rad = 0, back_v_rad = 0;
+  };
+  enum class Step { kGoOn, kRetry, kStop };
+  // The reference check's measurements, its judgement and its bookkeeping.
+  struct CheckRun {
+    formats::StationConfig set_up;
+    std::uint64_t generation = 0;
+    model::ControlPoints control;
+    std::vector<model::FaceObservation> rows;
+    std::vector<std::string> missing;  // points not found at their predicted direction
+    std::string error;
+  };
 
   void stationThread();
-  // Measures the reference points and turns back to (back_hz, back_v) when have_back; returns whether tracking
+  // LOCK, FineAdjust, LockIn, EDM tracking (B §1.8) when not tracking; kRetry after a failure (health set).
+  Step setUpTracking(devices::GeoComTotalStation& ts, Tracking& t);
+  // One measurement handed on (or its fault reported).
+  Step measureStation(devices::GeoComTotalStation& ts, Tracking& t, RoundTripFloor& rtt_floor);
+  // The reading's plausibility; false (and health out_of_range) when it is not handed on.
+  bool plausible(const devices::StationSample& m, std::uint32_t errors);
+  void checkLock(devices::GeoComTotalStation& ts, Tracking& t, MonoNs now);
+  // Measures the reference points and turns back to the sensor's prism when t.have_back; returns whether tracking
   // was set up again.
-  bool runReferenceCheck(devices::GeoComTotalStation& ts, bool have_back, double back_hz_rad, double back_v_rad);
+  bool runReferenceCheck(devices::GeoComTotalStation& ts, const Tracking& t);
+  void measureReferencePoints(devices::GeoComTotalStation& ts, CheckRun& run);
+  // Measures one point on one face into run.rows; false when the point's faces stop (not found, or an error).
+  bool measureFace(devices::GeoComTotalStation& ts, const formats::StationControlPointConfig& p, int face, double hz_rad,
+                   double v_rad, CheckRun& run);
+  ReferenceCheckReport judge(const CheckRun& run) const;
+  void recordCheck(const ReferenceCheckReport& report, std::uint64_t generation);
   void inclinometerThread();
   void cameraThread();
+  // Opens and starts the camera; false (health set) when it cannot.
+  bool openCamera(const camera::SourceConfig& spec, std::unique_ptr<camera::FrameSource>& source,
+                  std::uint32_t& errors);
+  SpotSample spotSample(const camera::Frame& frame, const spot::SpotResult& r, double exposure_ns,
+                        DeviceClockMapper& device_clock) const;
+  void copyCameraCounters(const camera::FrameSource& source);
   // Runs body on a new thread that marks itself ended (ended_[index]) when body returns.
   void spawn(const char* name, void (DeviceInputs::*body)());
-  void setHealth(Slot& slot, DeviceHealth health, std::uint32_t errors, const char* who);
-  void signal();
+  void setHealth(Slot& slot, devices::Health health, std::uint32_t errors, const char* who);
   // Sleeps up to ms, returning early (false) when stopping.
   bool pause(int ms);
 
   formats::DaemonConfig config_;
+  MonoNs max_age_ns_;
   FrameQueue& frames_;
   LiveImage* image_;
   std::string station_source_, inclinometer_source_, camera_source_;
-  UniqueFd event_;
-  mutable std::mutex mutex_;  // rings, slots
-  Ring<InclinometerSample> inclinometer_ring_;
-  Ring<StationSample> station_ring_;
+  std::unique_ptr<SampleMailbox> mailbox_;
+  mutable std::mutex mutex_;  // slots
   Slot station_, inclinometer_, camera_;
-  std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<MonoNs> last_frame_ns_{-1};
   std::atomic<bool> stop_{false};
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;

@@ -1,5 +1,6 @@
 // What the daemon's pipeline consumes, one type per source: a spot per camera frame, an inclinometer sample, a
-// total-station sample, and each device's health. The real drivers (devices/, camera/ + spot/) and the
+// total-station sample; each device's health is the device layer's (devices::Health), named on the wire by
+// protocolName(). The real drivers (devices/, camera/ + spot/) and the
 // synthetic source feed these through thin adapters. Every sample carries its host monotonic timestamp
 // (CLOCK_MONOTONIC ns: for a frame, the exposure; for a serial reading, its arrival), its source and its error
 // count. Value types, trivially copyable (no allocation when a frame crosses the queue). Radians, pixels, metres.
@@ -9,6 +10,7 @@
 #include <string>
 
 #include "tsattitude/base/clock.h"
+#include "tsattitude/devices/device.h"
 
 namespace tsattitude::daemon {
 
@@ -40,13 +42,8 @@ struct StationSample {
   double sigma_t_ns = 0;  // t_ns's 1σ (sample_timing.h)
 };
 
-enum class DeviceState { kNotConnected, kNoData, kOutOfRange, kDeviceError, kGood };
-const char* toString(DeviceState state);
-
-struct DeviceHealth {
-  DeviceState state = DeviceState::kNotConnected;
-  int error_code = 0;  // the device's own code with kDeviceError (e.g. a GeoCOM return code)
-  std::string reason;  // for people: "port /dev/ttyUSB0: no such file", "no reply for 2.0 s", …
-};
+// The state as the protocol writes it (docs/protocol.md): "not_connected", "no_data", "out_of_range",
+// "device_error", "good".
+const char* protocolName(devices::HealthState state);
 
 }  // namespace tsattitude::daemon

@@ -1,0 +1,52 @@
+// SyntheticInputs: the built-in synthetic sensor (`source: synthetic`, synthetic.h) as an InputSource. One thread
+// makes every sample on its schedule: a spot per frame (at the configured frame rate, exposed frame_latency_ms
+// before it is handed over) into the FrameQueue, and inclinometer and total-station samples at their rates into
+// the mailbox the loop drains. Each kind keeps its phase and skips missed periods after a stall rather than
+// bursting (as the event loop's timers do). Every device is good ("synthetic source") while its samples arrive.
+// Lifetime: start() … stop() (or destruction). Threading: as InputSource.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <thread>
+
+#include "tsattitude/daemon/input_source.h"
+#include "tsattitude/daemon/synthetic.h"
+
+namespace tsattitude::daemon {
+
+class SampleMailbox;
+
+class SyntheticInputs final : public InputSource {
+ public:
+  SyntheticInputs(const formats::DaemonConfig& config, const model::SensorModel& model, FrameQueue& frames);
+  ~SyntheticInputs() override;
+  SyntheticInputs(const SyntheticInputs&) = delete;
+  SyntheticInputs& operator=(const SyntheticInputs&) = delete;
+
+  // Whether the spot stays on the sensor over the whole motion (SyntheticSensor::check).
+  Status check() const { return sensor_.check(); }
+
+  Status start() override;
+  bool stop(int budget_ms = -1) override;
+  int fd() const override;
+  void drain(const InclinometerSink& on_inclinometer, const StationSink& on_station) override;
+  DeviceReport camera() const override;
+  DeviceReport inclinometer() const override;
+  DeviceReport station() const override;
+  std::uint64_t droppedSamples() const override;
+
+ private:
+  void run();
+  DeviceReport report(MonoNs last_sample_ns) const;
+
+  SyntheticSensor sensor_;
+  MonoNs max_age_ns_;
+  FrameQueue& frames_;
+  std::unique_ptr<SampleMailbox> mailbox_;
+  std::atomic<bool> stop_{false};
+  std::atomic<MonoNs> last_frame_ns_{-1};
+  std::thread thread_;
+};
+
+}  // namespace tsattitude::daemon
