@@ -1,18 +1,17 @@
 #include "tsattitude/daemon/device_inputs.h"
 #include "tsattitude/daemon/sample_timing.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include "sample_mailbox.h"
 #include "tsattitude/base/log.h"
 #include "tsattitude/camera/frame_source.h"
-#include "tsattitude/devices/geocom.h"
-#include "tsattitude/devices/inclinometer.h"
-#include "tsattitude/serial/serial_port.h"
-#include "tsattitude/serial/tcp_client.h"
+#include "tsattitude/devices/registry.h"
 #include "tsattitude/spot/spot_finder.h"
 
 namespace tsattitude::daemon {
@@ -24,15 +23,12 @@ constexpr double kPi = 3.14159265358979323846;
 // How often the station's lock is asked for besides the distance's return code.
 constexpr MonoNs kLockCheckNs = 1'000'000'000;
 
-// A path opens a serial port; HOST:PORT (not starting with '/') a TCP connection (a serial device server).
-std::unique_ptr<serial::ByteTransport> openLink(const formats::SerialDeviceConfig& c) {
-  if (!c.port.empty() && c.port[0] != '/') {
-    auto hp = serial::parseHostPort(c.port);
-    if (hp) return std::make_unique<serial::TcpClient>(hp->host, hp->port);
-  }
-  serial::SerialSettings s;
-  s.baud = c.baud;
-  return std::make_unique<serial::SerialPort>(c.port, s);
+// The configured timeout and retries; the rest of each driver's defaults.
+devices::DriverSettings driverSettings(const formats::SerialDeviceConfig& c) {
+  devices::DriverSettings d;
+  d.timeout_ms = c.timeout_ms;
+  d.retries = c.retries;
+  return d;
 }
 
 // The driver's own health, with the failing call's message as the reason (it names the device and the code).
@@ -214,7 +210,7 @@ std::optional<ReferenceCheckReport> DeviceInputs::lastCheck() const {
 }
 
 // Measures one point on one face: turn to its predicted direction, fine-adjust, a distance.
-bool DeviceInputs::measureFace(devices::GeoComTotalStation& ts, const formats::StationControlPointConfig& p, int face,
+bool DeviceInputs::measureFace(devices::TotalStation& ts, const formats::StationControlPointConfig& p, int face,
                                double hz_rad, double v_rad, CheckRun& run) {
   const std::string what = p.point + " face " + std::to_string(face) + ": ";
   Status s = ts.makePositioning(hz_rad, v_rad);
@@ -223,7 +219,7 @@ bool DeviceInputs::measureFace(devices::GeoComTotalStation& ts, const formats::S
     return false;
   }
   if (s = ts.fineAdjust(config_.reference_check->search_rad, config_.reference_check->search_rad); !s) {
-    if (!devices::geocomIsNoTarget(ts.lastError().rc)) {
+    if (!ts.lastErrorWasNoTarget()) {
       run.error = what + s.message();  // the instrument failing is no evidence that the station moved
       return false;
     }
@@ -232,12 +228,12 @@ bool DeviceInputs::measureFace(devices::GeoComTotalStation& ts, const formats::S
     log::warning(kLog, "reference check: " + what + "not found: " + s.message());
     return false;
   }
-  if (s = ts.doMeasure(1, 1); !s) {  // TMC_DEF_DIST
+  if (s = ts.startDistance(); !s) {
     run.error = what + s.message();
     return false;
   }
   auto m = ts.measure();
-  (void)ts.doMeasure(3, 1);  // TMC_CLEAR
+  (void)ts.clearDistance();
   if (!m || !m->distance_valid) {
     run.error = what + (m ? std::string("no distance") : m.message());
     return false;
@@ -246,7 +242,7 @@ bool DeviceInputs::measureFace(devices::GeoComTotalStation& ts, const formats::S
   return true;
 }
 
-void DeviceInputs::measureReferencePoints(devices::GeoComTotalStation& ts, CheckRun& run) {
+void DeviceInputs::measureReferencePoints(devices::TotalStation& ts, CheckRun& run) {
   const formats::ReferenceCheckConfig& rc = *config_.reference_check;
   const formats::StationConfig& st = run.set_up;
   const Eigen::Vector4d set_up(st.north_m, st.east_m, st.height_m, st.hz_zero_azimuth_deg * kPi / 180);
@@ -354,7 +350,7 @@ void DeviceInputs::recordCheck(const ReferenceCheckReport& report, std::uint64_t
   }
 }
 
-bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, const Tracking& t) {
+bool DeviceInputs::runReferenceCheck(devices::TotalStation& ts, const Tracking& t) {
   checking_ = true;
   const MonoNs t0 = monotonicNowNs();
   CheckRun run;
@@ -366,7 +362,7 @@ bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, const Trac
   log::info(kLog, "reference check: turning to " + std::to_string(config_.reference_check->control_points.size()) +
                       " reference point(s)");
   (void)ts.stopTracking();  // TMC_STOP, LOCK off: the telescope turns freely
-  if (auto s = ts.setUserAtrState(true); !s) run.error = s.message();
+  if (auto s = ts.setAtr(true); !s) run.error = s.message();
   measureReferencePoints(ts, run);
   ReferenceCheckReport report = judge(run);
   // Back to the sensor's prism, and tracking again.
@@ -387,7 +383,7 @@ bool DeviceInputs::runReferenceCheck(devices::GeoComTotalStation& ts, const Trac
   return tracking;
 }
 
-DeviceInputs::Step DeviceInputs::setUpTracking(devices::GeoComTotalStation& ts, Tracking& t) {
+DeviceInputs::Step DeviceInputs::setUpTracking(devices::TotalStation& ts, Tracking& t) {
   if (t.tracking) return Step::kGoOn;
   // B §1.8: LOCK (ATR with it), FineAdjust onto the prism, LockIn, EDM tracking mode, continuous distance.
   Status s = ts.startTracking();
@@ -405,28 +401,7 @@ DeviceInputs::Step DeviceInputs::setUpTracking(devices::GeoComTotalStation& ts, 
   return Step::kGoOn;
 }
 
-bool DeviceInputs::plausible(const devices::StationSample& m, std::uint32_t errors) {
-  if (!(m.hz_rad >= 0 && m.hz_rad < 2 * kPi) || !(m.v_rad >= 0 && m.v_rad <= kPi)) {
-    setHealth(station_,
-              {kOutOfRange, 0, "angles outside their range: Hz " + fmt(m.hz_rad) + " rad, V " + fmt(m.v_rad) + " rad"},
-              errors, "total station");
-    return false;
-  }
-  // No distance with return code 0: the instrument says the distance is good, but it is not positive.
-  const bool corrupt = !m.distance_valid && m.return_code == 0;
-  const bool beyond = m.distance_valid && !(m.slope_distance_m >= kMinSlopeDistanceM &&
-                                            m.slope_distance_m <= kMaxSlopeDistanceM);
-  if (corrupt || beyond) {
-    setHealth(station_,
-              {kOutOfRange, 0, "slope distance " + fmt(m.slope_distance_m) + " m outside [" + fmt(kMinSlopeDistanceM) +
-                                   ", " + fmt(kMaxSlopeDistanceM) + "] m"},
-              errors, "total station");
-    return false;
-  }
-  return true;
-}
-
-void DeviceInputs::checkLock(devices::GeoComTotalStation& ts, Tracking& t, MonoNs now) {
+void DeviceInputs::checkLock(devices::TotalStation& ts, Tracking& t, MonoNs now) {
   if (now < t.next_lock_check_ns) return;
   t.next_lock_check_ns = now + kLockCheckNs;
   auto lock = ts.lockStatus();
@@ -438,13 +413,13 @@ void DeviceInputs::checkLock(devices::GeoComTotalStation& ts, Tracking& t, MonoN
   }
 }
 
-DeviceInputs::Step DeviceInputs::measureStation(devices::GeoComTotalStation& ts, Tracking& t,
+DeviceInputs::Step DeviceInputs::measureStation(devices::TotalStation& ts, Tracking& t,
                                                 RoundTripFloor& rtt_floor) {
   auto errors = [&ts] { return static_cast<std::uint32_t>(ts.errorCount()); };
   const MonoNs t0 = monotonicNowNs();
   auto m = ts.measure();
   const MonoNs t1 = monotonicNowNs();
-  if (!m) {
+  if (!m) {  // a reading the instrument cannot give fails too (the driver's plausibility): out_of_range
     setHealth(station_, driverHealth(ts, m.message()), errors(), "total station");
     if (ts.health().state == kNotConnected) {
       t.tracking = false;  // after a reconnect the instrument may have restarted: set it up again
@@ -452,7 +427,6 @@ DeviceInputs::Step DeviceInputs::measureStation(devices::GeoComTotalStation& ts,
     }
     return Step::kGoOn;
   }
-  if (!plausible(*m, errors())) return Step::kGoOn;
   StationSample s;
   const Stamp at = polledStamp(config_.total_station.timing, t0, t1, rtt_floor.add(t1 - t0));
   s.t_ns = at.t_ns;
@@ -487,8 +461,15 @@ DeviceInputs::Step DeviceInputs::measureStation(devices::GeoComTotalStation& ts,
 
 void DeviceInputs::stationThread() {
   RoundTripFloor rtt_floor;  // for the stamps (sample_timing.h)
-  devices::GeoComOptions options;
-  devices::GeoComTotalStation ts(openLink(config_.total_station), options);
+  const formats::SerialDeviceConfig& c = config_.total_station;
+  auto link = devices::openLink(c.port, c.baud);
+  auto opened = link ? devices::openTotalStation(c.protocol, std::move(*link), driverSettings(c))
+                     : Result<std::unique_ptr<devices::TotalStation>>(link.error());
+  if (!opened) {
+    setHealth(station_, {kNotConnected, 0, opened.message()}, 0, "total station");
+    return;
+  }
+  devices::TotalStation& ts = **opened;
   const MonoNs check_every_ns =
       config_.reference_check ? static_cast<MonoNs>(config_.reference_check->every_s * 1e9) : 0;
   Tracking t;
@@ -512,12 +493,18 @@ void DeviceInputs::stationThread() {
 
 void DeviceInputs::inclinometerThread() {
   RoundTripFloor rtt_floor;  // for the stamps (sample_timing.h)
-  devices::InclinometerOptions options;
-  if (auto p = devices::parseInclinometerProtocol(config_.inclinometer.protocol)) options.protocol = *p;
-  if (options.protocol != devices::InclinometerProtocol::kNivel) {
-    options.rated_range_rad = config_.noise.inclinometer_range_deg * kPi / 180;
+  const formats::SerialDeviceConfig& c = config_.inclinometer;
+  devices::DriverSettings settings = driverSettings(c);
+  // The configured rated range, except for the NIVEL, whose variant's range is its driver's.
+  if (c.protocol != "nivel") settings.rated_range_rad = config_.noise.inclinometer_range_deg * kPi / 180;
+  auto link = devices::openLink(c.port, c.baud);
+  auto opened = link ? devices::openInclinometer(c.protocol, std::move(*link), settings)
+                     : Result<std::unique_ptr<devices::Inclinometer>>(link.error());
+  if (!opened) {
+    setHealth(inclinometer_, {kNotConnected, 0, opened.message()}, 0, "inclinometer");
+    return;
   }
-  devices::SerialInclinometer inc(openLink(config_.inclinometer), options);
+  devices::Inclinometer& inc = **opened;
   auto errors = [&inc] { return static_cast<std::uint32_t>(inc.errorCount()); };
   while (!stop_) {
     const MonoNs t0 = monotonicNowNs();
@@ -593,15 +580,25 @@ void DeviceInputs::copyCameraCounters(const camera::FrameSource& source) {
   camera_.report.reconnects = st.reconnects;
 }
 
+Result<camera::SourceConfig> DeviceInputs::cameraSpec() const {
+  auto spec = camera::parseSourceSpec(config_.camera.source);
+  if (!spec) return spec;
+  spec->exposure_us = config_.camera.exposure_us;
+  spec->gain = config_.camera.gain_db;
+  spec->frame_rate_hz = config_.camera.frame_rate_hz;
+  return spec;
+}
+
 void DeviceInputs::cameraThread() {
-  spot::SpotFinderConfig fc;
-  spot::SpotFinder finder(fc);
+  std::optional<spot::SpotFinder> finder;
   std::unique_ptr<camera::FrameSource> source;
   double exposure_ns = 0;
   DeviceClockMapper device_clock;
   std::uint64_t seq = 0;
   std::uint32_t errors = 0;
-  auto spec = camera::parseSourceSpec(config_.camera.source);
+  // 200 ms by default: short beside the source's lost_after (2 s), so that a stop is seen soon.
+  const MonoNs frame_timeout_ns = static_cast<MonoNs>(config_.camera.timeout_ms.value_or(200)) * 1'000'000;
+  const auto spec = cameraSpec();
   while (!stop_) {
     if (!spec) {
       setHealth(camera_, {kNotConnected, 0, spec.message()}, errors, "camera");
@@ -616,19 +613,22 @@ void DeviceInputs::cameraThread() {
       auto exposure = source->exposureUs();
       exposure_ns = exposure ? *exposure * 1000.0 : 0.0;
       device_clock.reset();  // a reconnected camera may have restarted its clock
-      finder.reset();
+      spot::SpotFinderConfig fc = config_.camera.spot_finder;  // its buffers for the camera's frames
+      fc.max_width = std::max(1, source->format().width);
+      fc.max_height = std::max(1, source->format().height);
+      finder.emplace(fc);
     }
-    auto f = source->nextFrame(200'000'000);
+    auto f = source->nextFrame(frame_timeout_ns);
     if (!f) {
       ++errors;
       setHealth(camera_, {kNotConnected, 0, f.message()}, errors, "camera");
-      finder.reset();
+      finder->reset();
       if (!pause(100)) break;
       continue;
     }
     if (!*f) continue;  // no frame yet: the age rule (input_source.h) says no_data once it lasts
     const MonoNs now = monotonicNowNs();
-    const spot::SpotResult r = finder.find((*f)->view());
+    const spot::SpotResult r = finder->find((*f)->view());
     // At most 5 times a second a copy of the region around the spot (microseconds); never an encoding here.
     if (image_ != nullptr) image_->offer((*f)->view(), r, seq + 1, now);
     SpotSample s = spotSample(**f, r, exposure_ns, device_clock);

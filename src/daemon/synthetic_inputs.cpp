@@ -13,14 +13,16 @@ namespace tsattitude::daemon {
 
 namespace {
 
-// One kind of sample's schedule: keeps its phase; after a stall it skips the missed periods (no burst).
+// One kind of sample's schedule, keeping its phase. Up to catch_up periods behind, the missed ones are made at
+// once (frames: a late wake-up does not lower the frame rate); further behind, after a stall, they are skipped.
 struct Schedule {
   MonoNs next_ns;
   MonoNs period_ns;
+  MonoNs catch_up = 0;
   bool due(MonoNs now) const { return now >= next_ns; }
   void advance(MonoNs now) {
     next_ns += period_ns;
-    if (next_ns <= now) next_ns += ((now - next_ns) / period_ns + 1) * period_ns;
+    if (now - next_ns > catch_up * period_ns) next_ns += ((now - next_ns) / period_ns + 1) * period_ns;
   }
 };
 
@@ -84,7 +86,7 @@ void SyntheticInputs::run() {
   // The inclinometer at once, the station half a period later, the first frame one frame period in.
   Schedule inclinometer{t0, periodNs(sc.inclinometer_rate_hz)};
   Schedule station{t0 + station_period / 2, station_period};
-  Schedule frame{t0 + periodNs(sc.frame_rate_hz), periodNs(sc.frame_rate_hz)};
+  Schedule frame{t0 + periodNs(sc.frame_rate_hz), periodNs(sc.frame_rate_hz), 10};
   std::uint64_t seq = 0;
   while (!stop_.load()) {
     sleepUntil(std::min({inclinometer.next_ns, station.next_ns, frame.next_ns}));

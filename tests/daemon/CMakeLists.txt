@@ -30,6 +30,10 @@ tsattitude_add_test(daemon_requests_test SOURCES requests_test.cpp DEPS tsattitu
 tsattitude_add_test(daemon_devices_e2e_test SOURCES devices_e2e_test.cpp DEPS tsattitude::base
   nlohmann_json::nlohmann_json TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_devices_e2e_test tsattituded tsattitude-sim)
+# The configured camera settings reach the fake GigE camera (read back over a control connection of the test's).
+tsattitude_add_test(daemon_camera_settings_test SOURCES camera_settings_test.cpp DEPS tsattitude::base
+  tsattitude::camera nlohmann_json::nlohmann_json TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_camera_settings_test tsattituded tsattitude-sim)
 tsattitude_add_test(daemon_demo_test SOURCES demo_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
   TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_demo_test tsattituded tsattitude-sim tsattitude)

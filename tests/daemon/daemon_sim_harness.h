@@ -88,8 +88,9 @@ class SimProcess {
   }
 
   // The daemon's configuration for this virtual sensor: its true calibration and the simulators' noise.
+  // camera: more settings of devices.camera, e.g. "exposure_us: 4000".
   std::string daemonConfig(const std::string& extra = "", const std::string& server = "{port: 0, history: 2000}",
-                           const std::string& gpsd = "{enabled: true, port: 0}") const {
+                           const std::string& gpsd = "{enabled: true, port: 0}", const std::string& camera = "") const {
     return "calibration: " + get("calibration") +
            "\nsource: devices\n"
            "devices:\n"
@@ -98,7 +99,7 @@ class SimProcess {
            "  inclinometer: {port: " + get("inclinometer") + ", protocol: " + get("inclinometer_protocol") +
            ", baud: 9600, " + instrumentTiming() + "}\n"
            "  camera: {source: \"" + get("camera") + "\", timing: {clock: " + get("camera_clock") +
-           ", marks: " + get("camera_marks") + ", sigma_ms: 0.05}}\n" + kSimNoise +
+           ", marks: " + get("camera_marks") + ", sigma_ms: 0.05}" + (camera.empty() ? "" : ", " + camera) + "}\n" + kSimNoise +
            "server: " + server + "\n"
            "gpsd: " + gpsd + "\n" + extra;
   }

@@ -27,9 +27,11 @@
 // Timestamps (host CLOCK_MONOTONIC): a polled instrument's sample is stamped at the midpoint of request and
 // reply (error at most half the round trip, ≈ 10 ms for the station); a frame at its host completion time minus
 // half the exposure (the transfer time after the exposure is not known and not subtracted).
-// Plausibility: a reading outside what the instrument can measure (Hz outside [0, 2π), V outside [0, π], a
-// slope distance outside [kMinSlopeDistanceM, kMaxSlopeDistanceM]; the inclinometer's rated range, checked by its driver) is
-// never handed on: the device's health becomes out_of_range with the value, and poses go stale.
+// Plausibility is the drivers' (devices/geocom.h, devices/inclinometer.h): a reading outside what the instrument
+// can measure is never handed on; the device's health becomes out_of_range with the value, and poses go stale.
+// The drivers are opened through the registry (devices/registry.h) by the configured protocol, with the
+// configured timeout_ms and retries; the camera with its exposure_us, gain_db and frame_rate_hz (timeout_ms: a
+// frame's wait) and the spot finder with spot_finder (sized to the camera's frames).
 // Lifetime: start() … stop() (or destruction). stop(budget) asks every thread to end and waits at most the budget:
 // a driver blocked in a device that no longer answers (Aravis retries each GigE Vision control command 5 × 500 ms,
 // and stopping a camera takes several; a GeoCOM RPC waits its timeout) must not hold up a service's exit. Threads
@@ -61,8 +63,7 @@ struct Frame;
 struct SourceConfig;
 }  // namespace tsattitude::camera
 namespace tsattitude::devices {
-class GeoComTotalStation;
-struct StationSample;
+class TotalStation;
 }  // namespace tsattitude::devices
 namespace tsattitude::spot {
 struct SpotResult;
@@ -73,13 +74,6 @@ namespace tsattitude::daemon {
 class SampleMailbox;
 class DeviceClockMapper;
 class RoundTripFloor;
-
-// 10 km: beyond any total station's range on a prism (a TS15 measures to 3.5 km on one); a reading beyond is a
-// corrupt frame.
-inline constexpr double kMaxSlopeDistanceM = 10000.0;
-// 0.5 m: below every total station's shortest EDM distance on a prism (1.5 m for a TS15); a shorter one is a
-// zero or corrupt reading.
-inline constexpr double kMinSlopeDistanceM = 0.5;
 
 class DeviceInputs final : public InputSource, public StationControl {
  public:
@@ -137,18 +131,16 @@ class DeviceInputs final : public InputSource, public StationControl {
 
   void stationThread();
   // LOCK, FineAdjust, LockIn, EDM tracking (B §1.8) when not tracking; kRetry after a failure (health set).
-  Step setUpTracking(devices::GeoComTotalStation& ts, Tracking& t);
+  Step setUpTracking(devices::TotalStation& ts, Tracking& t);
   // One measurement handed on (or its fault reported).
-  Step measureStation(devices::GeoComTotalStation& ts, Tracking& t, RoundTripFloor& rtt_floor);
-  // The reading's plausibility; false (and health out_of_range) when it is not handed on.
-  bool plausible(const devices::StationSample& m, std::uint32_t errors);
-  void checkLock(devices::GeoComTotalStation& ts, Tracking& t, MonoNs now);
+  Step measureStation(devices::TotalStation& ts, Tracking& t, RoundTripFloor& rtt_floor);
+  void checkLock(devices::TotalStation& ts, Tracking& t, MonoNs now);
   // Measures the reference points and turns back to the sensor's prism when t.have_back; returns whether tracking
   // was set up again.
-  bool runReferenceCheck(devices::GeoComTotalStation& ts, const Tracking& t);
-  void measureReferencePoints(devices::GeoComTotalStation& ts, CheckRun& run);
+  bool runReferenceCheck(devices::TotalStation& ts, const Tracking& t);
+  void measureReferencePoints(devices::TotalStation& ts, CheckRun& run);
   // Measures one point on one face into run.rows; false when the point's faces stop (not found, or an error).
-  bool measureFace(devices::GeoComTotalStation& ts, const formats::StationControlPointConfig& p, int face, double hz_rad,
+  bool measureFace(devices::TotalStation& ts, const formats::StationControlPointConfig& p, int face, double hz_rad,
                    double v_rad, CheckRun& run);
   ReferenceCheckReport judge(const CheckRun& run) const;
   void recordCheck(const ReferenceCheckReport& report, std::uint64_t generation);
@@ -157,6 +149,8 @@ class DeviceInputs final : public InputSource, public StationControl {
   // Opens and starts the camera; false (health set) when it cannot.
   bool openCamera(const camera::SourceConfig& spec, std::unique_ptr<camera::FrameSource>& source,
                   std::uint32_t& errors);
+  // The camera's source as configured: the spec with the configured exposure, gain and rate.
+  Result<camera::SourceConfig> cameraSpec() const;
   SpotSample spotSample(const camera::Frame& frame, const spot::SpotResult& r, double exposure_ns,
                         DeviceClockMapper& device_clock) const;
   void copyCameraCounters(const camera::FrameSource& source);

@@ -1,8 +1,8 @@
 // SyntheticInputs: the built-in synthetic sensor (`source: synthetic`, synthetic.h) as an InputSource. One thread
 // makes every sample on its schedule: a spot per frame (at the configured frame rate, exposed frame_latency_ms
 // before it is handed over) into the FrameQueue, and inclinometer and total-station samples at their rates into
-// the mailbox the loop drains. Each kind keeps its phase and skips missed periods after a stall rather than
-// bursting (as the event loop's timers do). Every device is good ("synthetic source") while its samples arrive.
+// the mailbox the loop drains. Each kind keeps its phase; frames missed by a late wake-up are made at once (up to
+// 10), instrument samples missed are skipped (as the event loop's timers did before). Every device is good ("synthetic source") while its samples arrive.
 // Lifetime: start() … stop() (or destruction). Threading: as InputSource.
 #pragma once
 
