@@ -235,7 +235,7 @@ class Bench {
             silent = why.find("no reply") != std::string::npos;
             break;
           }
-          eta.push_back(s->x_rad), mu.push_back(s->y_rad);
+          eta.push_back(s->eta_rad), mu.push_back(s->mu_rad);
         }
         if (int(eta.size()) != c_.inclinometer_samples) continue;
         steady = stats(eta).spread <= c_.inclinometer_window_rad && stats(mu).spread <= c_.inclinometer_window_rad;

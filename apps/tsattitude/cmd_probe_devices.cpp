@@ -108,8 +108,8 @@ std::function<int()> setupInclinometer(CLI::App& probe) {
     std::printf("instrument: %s\n", id->c_str());
     auto s = inc.read();
     if (!s) return fail(s.message());
-    printAngle("x (eta)", s->x_rad);
-    printAngle("y (mu)", s->y_rad);
+    printAngle("x (eta)", s->eta_rad);
+    printAngle("y (mu)", s->mu_rad);
     if (s->has_temperature) std::printf("temperature: %.2f C\n", s->temperature_c);
     return 0;
   };

@@ -269,13 +269,23 @@ void Daemon::Impl::makePipeline() {
   queue.emplace(config.frame_queue);
 }
 
+namespace {
+// One of the two ports' options: where it listens, how many clients, each client's output buffer.
+TcpServerOptions serverOptions(const char* name, const std::string& bind, int port, int max_clients,
+                               int client_buffer_kib) {
+  TcpServerOptions o;
+  o.name = name;
+  o.bind = bind;
+  o.port = port;
+  o.max_clients = max_clients;
+  o.max_output_bytes = static_cast<size_t>(client_buffer_kib) * 1024;
+  return o;
+}
+}  // namespace
+
 Status Daemon::Impl::startProtocolServer() {
-  TcpServerOptions so;
-  so.name = "protocol";
-  so.bind = config.server.bind;
-  so.port = config.server.port;
-  so.max_clients = config.server.max_clients;
-  so.max_output_bytes = static_cast<size_t>(config.server.client_buffer_kib) * 1024;
+  TcpServerOptions so = serverOptions("protocol", config.server.bind, config.server.port, config.server.max_clients,
+                                      config.server.client_buffer_kib);
   so.refuse_line = errorLine("too many clients (the maximum is " + std::to_string(config.server.max_clients) +
                              "); try again later");
   so.overlong_line = errorLine("line longer than 4096 bytes; closing");
@@ -291,12 +301,8 @@ Status Daemon::Impl::startProtocolServer() {
 
 Status Daemon::Impl::startGpsd(nlohmann::json& ports) {
   if (!config.gpsd.enabled) return {};
-  TcpServerOptions go;
-  go.name = "gpsd";
-  go.bind = config.gpsd.bind;
-  go.port = config.gpsd.port;
-  go.max_clients = config.gpsd.max_clients;
-  go.max_output_bytes = static_cast<size_t>(config.server.client_buffer_kib) * 1024;
+  TcpServerOptions go = serverOptions("gpsd", config.gpsd.bind, config.gpsd.port, config.gpsd.max_clients,
+                                      config.server.client_buffer_kib);
   go.refuse_line = "{\"class\":\"ERROR\",\"message\":\"too many clients\"}\r\n";
   go.overlong_line = "{\"class\":\"ERROR\",\"message\":\"request too long\"}\r\n";
   gpsd_device = "tsattitude:" + (cal.calibration.sensor_serial.empty() ? std::string("sensor")

@@ -8,7 +8,6 @@
 #include <memory>
 #include <optional>
 
-#include "sample_mailbox.h"
 #include "tsattitude/base/log.h"
 #include "tsattitude/camera/frame_source.h"
 #include "tsattitude/devices/registry.h"
@@ -44,6 +43,19 @@ constexpr devices::HealthState kGood = devices::HealthState::kGood, kNoData = de
                                kNotConnected = devices::HealthState::kNotConnected,
                                kOutOfRange = devices::HealthState::kOutOfRange;
 
+// A polled instrument's sample, stamped from its request and reply (sample_timing.h), with its source and errors.
+template <typename Sample>
+Sample polledSample(const formats::SerialDeviceConfig& device, MonoNs t0, MonoNs t1, RoundTripFloor& rtt_floor,
+                    const std::string& source, std::uint32_t errors) {
+  Sample s;
+  const Stamp at = polledStamp(device.timing, t0, t1, rtt_floor.add(t1 - t0));
+  s.t_ns = at.t_ns;
+  s.sigma_t_ns = at.sigma_ns;
+  s.source = source.c_str();
+  s.error_count = errors;
+  return s;
+}
+
 const char* spotReason(std::uint32_t flags) {
   if (flags & spot::kSpotNoSpot) return "no spot in the frame";
   if (flags & spot::kSpotSaturated) return "spot saturated";
@@ -62,14 +74,13 @@ std::string fmt(double v) {
 
 
 DeviceInputs::DeviceInputs(const formats::DaemonConfig& config, FrameQueue& frames, LiveImage* image)
-    : config_(config),
-      max_age_ns_(static_cast<MonoNs>(config.max_sample_age_ms * 1e6)),
+    : MailboxInputSource(static_cast<MonoNs>(config.max_sample_age_ms * 1e6)),
+      config_(config),
       frames_(frames),
       image_(image),
       station_source_(config.total_station.protocol + ":" + config.total_station.port),
       inclinometer_source_(config.inclinometer.protocol + ":" + config.inclinometer.port),
       camera_source_(config.camera.source),
-      mailbox_(std::make_unique<SampleMailbox>()),
       station_set_up_(config.station) {
   station_.report.source = station_source_;
   inclinometer_.report.source = inclinometer_source_;
@@ -81,7 +92,7 @@ DeviceInputs::DeviceInputs(const formats::DaemonConfig& config, FrameQueue& fram
 DeviceInputs::~DeviceInputs() { stop(); }
 
 Status DeviceInputs::start() {
-  if (!mailbox_->valid()) return makeError("devices: eventfd failed");
+  if (!mailbox_.valid()) return makeError("devices: eventfd failed");
   spawn("total station", &DeviceInputs::stationThread);
   spawn("inclinometer", &DeviceInputs::inclinometerThread);
   spawn("camera", &DeviceInputs::cameraThread);
@@ -165,31 +176,17 @@ void DeviceInputs::setHealth(Slot& slot, devices::Health health, std::uint32_t e
   }
 }
 
-int DeviceInputs::fd() const { return mailbox_->fd(); }
-
-void DeviceInputs::drain(const InclinometerSink& on_inclinometer, const StationSink& on_station) {
-  mailbox_->drain(on_inclinometer, on_station);
-}
-
-std::uint64_t DeviceInputs::droppedSamples() const { return mailbox_->dropped(); }
-
 DeviceReport DeviceInputs::camera() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  DeviceReport r = camera_.report;
-  r.health = applySampleAge(r.health, last_frame_ns_.load(), monotonicNowNs(), max_age_ns_);
-  return r;
+  return withSampleAge(camera_.report, last_frame_ns_.load());
 }
 DeviceReport DeviceInputs::inclinometer() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  DeviceReport r = inclinometer_.report;
-  r.health = applySampleAge(r.health, mailbox_->lastInclinometerNs(), monotonicNowNs(), max_age_ns_);
-  return r;
+  return withSampleAge(inclinometer_.report, mailbox_.lastInclinometerNs());
 }
 DeviceReport DeviceInputs::station() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  DeviceReport r = station_.report;
-  r.health = applySampleAge(r.health, mailbox_->lastStationNs(), monotonicNowNs(), max_age_ns_);
-  return r;
+  return withSampleAge(station_.report, mailbox_.lastStationNs());
 }
 
 void DeviceInputs::setStation(const formats::StationConfig& station) {
@@ -427,17 +424,12 @@ DeviceInputs::Step DeviceInputs::measureStation(devices::TotalStation& ts, Track
     }
     return Step::kGoOn;
   }
-  StationSample s;
-  const Stamp at = polledStamp(config_.total_station.timing, t0, t1, rtt_floor.add(t1 - t0));
-  s.t_ns = at.t_ns;
-  s.sigma_t_ns = at.sigma_ns;
+  auto s = polledSample<StationSample>(config_.total_station, t0, t1, rtt_floor, station_source_, errors());
   s.hz_rad = m->hz_rad;
   s.v_rad = m->v_rad;
   s.slope_distance_m = m->slope_distance_m;
-  s.source = station_source_.c_str();
-  s.error_count = errors();
   s.locked = m->distance_valid;
-  mailbox_->push(s);
+  mailbox_.push(s);
   if (!m->distance_valid) {
     // No distance (1285 and the like: the lock is lost, or the EDM has nothing yet). The angles went on as an
     // unlocked sample, so poses are flagged not locked rather than stale, and the lock is asked for.
@@ -515,15 +507,10 @@ void DeviceInputs::inclinometerThread() {
       if (inc.health().state == kNotConnected && !pause(50)) break;
       continue;
     }
-    InclinometerSample s;
-    const Stamp at = polledStamp(config_.inclinometer.timing, t0, t1, rtt_floor.add(t1 - t0));
-    s.t_ns = at.t_ns;
-    s.sigma_t_ns = at.sigma_ns;
-    s.eta_rad = r->x_rad;
-    s.mu_rad = r->y_rad;
-    s.source = inclinometer_source_.c_str();
-    s.error_count = errors();
-    mailbox_->push(s);
+    auto s = polledSample<InclinometerSample>(config_.inclinometer, t0, t1, rtt_floor, inclinometer_source_, errors());
+    s.eta_rad = r->eta_rad;
+    s.mu_rad = r->mu_rad;
+    mailbox_.push(s);
     setHealth(inclinometer_, {kGood, 0, "reading"}, errors(), "inclinometer");
   }
 }

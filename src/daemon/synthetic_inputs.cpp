@@ -6,7 +6,6 @@
 #include <cerrno>
 #include <random>
 
-#include "sample_mailbox.h"
 #include "tsattitude/daemon/frame_queue.h"
 
 namespace tsattitude::daemon {
@@ -38,15 +37,14 @@ void sleepUntil(MonoNs t_ns) {
 
 SyntheticInputs::SyntheticInputs(const formats::DaemonConfig& config, const model::SensorModel& model,
                                  FrameQueue& frames)
-    : sensor_(config.synthetic, config.station, config.noise, model),
-      max_age_ns_(static_cast<MonoNs>(config.max_sample_age_ms * 1e6)),
-      frames_(frames),
-      mailbox_(std::make_unique<SampleMailbox>()) {}
+    : MailboxInputSource(static_cast<MonoNs>(config.max_sample_age_ms * 1e6)),
+      sensor_(config.synthetic, config.station, config.noise, model),
+      frames_(frames) {}
 
 SyntheticInputs::~SyntheticInputs() { stop(); }
 
 Status SyntheticInputs::start() {
-  if (!mailbox_->valid()) return makeError("synthetic source: eventfd failed");
+  if (!mailbox_.valid()) return makeError("synthetic source: eventfd failed");
   thread_ = std::thread(&SyntheticInputs::run, this);
   return {};
 }
@@ -57,25 +55,20 @@ bool SyntheticInputs::stop(int /*budget_ms*/) {
   return true;
 }
 
-int SyntheticInputs::fd() const { return mailbox_->fd(); }
-
-void SyntheticInputs::drain(const InclinometerSink& on_inclinometer, const StationSink& on_station) {
-  mailbox_->drain(on_inclinometer, on_station);
-}
-
-std::uint64_t SyntheticInputs::droppedSamples() const { return mailbox_->dropped(); }
-
-DeviceReport SyntheticInputs::report(MonoNs last_sample_ns) const {
+namespace {
+DeviceReport syntheticReport() {
   DeviceReport r;
   r.source = "synthetic";
-  r.health = applySampleAge({devices::HealthState::kGood, 0, "synthetic source"}, last_sample_ns, monotonicNowNs(),
-                            max_age_ns_);
+  r.health = {devices::HealthState::kGood, 0, "synthetic source"};
   return r;
 }
+}  // namespace
 
-DeviceReport SyntheticInputs::camera() const { return report(last_frame_ns_.load()); }
-DeviceReport SyntheticInputs::inclinometer() const { return report(mailbox_->lastInclinometerNs()); }
-DeviceReport SyntheticInputs::station() const { return report(mailbox_->lastStationNs()); }
+DeviceReport SyntheticInputs::camera() const { return withSampleAge(syntheticReport(), last_frame_ns_.load()); }
+DeviceReport SyntheticInputs::inclinometer() const {
+  return withSampleAge(syntheticReport(), mailbox_.lastInclinometerNs());
+}
+DeviceReport SyntheticInputs::station() const { return withSampleAge(syntheticReport(), mailbox_.lastStationNs()); }
 
 void SyntheticInputs::run() {
   const formats::SyntheticConfig& sc = sensor_.config();
@@ -92,11 +85,11 @@ void SyntheticInputs::run() {
     sleepUntil(std::min({inclinometer.next_ns, station.next_ns, frame.next_ns}));
     const MonoNs now = monotonicNowNs();
     if (inclinometer.due(now)) {
-      mailbox_->push(sensor_.inclinometerAt(now, inclinometer_rng));
+      mailbox_.push(sensor_.inclinometerAt(now, inclinometer_rng));
       inclinometer.advance(now);
     }
     if (station.due(now)) {
-      mailbox_->push(sensor_.stationAt(now, station_rng));
+      mailbox_.push(sensor_.stationAt(now, station_rng));
       station.advance(now);
     }
     if (frame.due(now)) {

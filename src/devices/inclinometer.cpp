@@ -147,8 +147,8 @@ Result<InclinationSample> SerialInclinometer::read() {
   onGoodSample(t);
   InclinationSample s;
   s.meta = meta(t);
-  s.x_rad = r->x_rad;
-  s.y_rad = r->y_rad;
+  s.eta_rad = r->x_rad;  // the X axis's inclination is η, the Y axis's μ (docs/math.md)
+  s.mu_rad = r->y_rad;
   s.temperature_c = r->temperature_c;
   s.has_temperature = r->has_temperature;
   return s;

@@ -135,6 +135,32 @@ inline bool devicesGoodAndPoseValid(LineClient& client) {
   return (*s)["last_pose"].is_object() && (*s)["last_pose"]["valid"] == true;
 }
 
+// The daemon's latest pose (`pose` request: null when none or outdated).
+inline nlohmann::json latestPose(LineClient& client) {
+  auto p = client.request("pose");
+  return p ? (*p)["pose"] : nlohmann::json();
+}
+inline bool latestPoseValid(LineClient& client) {
+  auto p = latestPose(client);
+  return p.is_object() && p["valid"] == true;
+}
+inline bool poseHasFlag(const nlohmann::json& pose, const char* flag) {
+  if (!pose.is_object()) return false;
+  for (const auto& f : pose["flags"]) {
+    if (f == flag) return true;
+  }
+  return false;
+}
+// One command line to the simulator's control FIFO (SimProcess started with --control FIFO); false if not written.
+inline bool writeControl(const std::string& fifo, const std::string& command) {
+  const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+  if (fd < 0) return false;
+  const std::string l = command + "\n";
+  const bool ok = ::write(fd, l.data(), l.size()) == ssize_t(l.size());
+  ::close(fd);
+  return ok;
+}
+
 // motion-truth.jsonl, interpolated linearly (the trajectory is a slow sinusoid: over the 10 ms between lines the
 // interpolation error is below 1e-9 deg).
 class MotionTruth {

@@ -40,13 +40,7 @@ class DevicesFault : public ::testing::Test {
     }
   }
 
-  void control(const std::string& command) {
-    const int fd = ::open((dir_ + "/control").c_str(), O_WRONLY | O_NONBLOCK);
-    ASSERT_GE(fd, 0);
-    const std::string l = command + "\n";
-    ASSERT_EQ(::write(fd, l.data(), l.size()), ssize_t(l.size()));
-    ::close(fd);
-  }
+  void control(const std::string& command) { ASSERT_TRUE(writeControl(dir_ + "/control", command)) << command; }
   nlohmann::json status() {
     auto s = client_->request("status");
     return s ? *s : nlohmann::json();
@@ -69,25 +63,14 @@ class DevicesFault : public ::testing::Test {
     return true;
   }
   // The latest pose (null when none or outdated).
-  nlohmann::json pose() {
-    auto p = client_->request("pose");
-    return p ? (*p)["pose"] : nlohmann::json();
-  }
-  bool poseValid() {
-    auto p = pose();
-    return p.is_object() && p["valid"] == true;
-  }
+  nlohmann::json pose() { return latestPose(*client_); }
+  bool poseValid() { return latestPoseValid(*client_); }
   // The last n poses the daemon keeps (oldest first; the fixture's daemon keeps 2000, 20 s at 100 Hz).
   nlohmann::json history(size_t n = 2000) {
     auto h = client_->request("history " + std::to_string(n));
     return h && (*h)["poses"].is_array() ? (*h)["poses"] : nlohmann::json::array();
   }
-  static bool hasFlag(const nlohmann::json& p, const char* flag) {
-    for (const auto& f : p["flags"]) {
-      if (f == flag) return true;
-    }
-    return false;
-  }
+  static bool hasFlag(const nlohmann::json& p, const char* flag) { return poseHasFlag(p, flag); }
 
   // Injects `fault` and waits until status has named `device` not good with a reason (in `expect_state` if given)
   // and a pose exposed since the fault is invalid with `flag` (flag empty: no current pose at all, the camera is

@@ -65,13 +65,7 @@ class ReferenceCheck : public ::testing::Test {
     writeText(dir_ + "/station.yaml.tmp", b);
     ::rename((dir_ + "/station.yaml.tmp").c_str(), (dir_ + "/station.yaml").c_str());
   }
-  void control(const std::string& command) {
-    const int fd = ::open((dir_ + "/control").c_str(), O_WRONLY | O_NONBLOCK);
-    ASSERT_GE(fd, 0);
-    const std::string l = command + "\n";
-    ASSERT_EQ(::write(fd, l.data(), l.size()), ssize_t(l.size()));
-    ::close(fd);
-  }
+  void control(const std::string& command) { ASSERT_TRUE(writeControl(dir_ + "/control", command)) << command; }
   nlohmann::json station(const std::string& request = "{\"request\":\"station\"}") {
     auto s = client_->request(request);
     return s ? *s : nlohmann::json();
@@ -80,21 +74,9 @@ class ReferenceCheck : public ::testing::Test {
     auto s = station();
     return s.is_object() ? s["reference_check"]["checks"].get<std::uint64_t>() : 0;
   }
-  nlohmann::json pose() {
-    auto p = client_->request("pose");
-    return p ? (*p)["pose"] : nlohmann::json();
-  }
-  bool poseValid() {
-    auto p = pose();
-    return p.is_object() && p["valid"] == true;
-  }
-  static bool hasFlag(const nlohmann::json& p, const char* flag) {
-    if (!p.is_object()) return false;
-    for (const auto& f : p["flags"]) {
-      if (f == flag) return true;
-    }
-    return false;
-  }
+  nlohmann::json pose() { return latestPose(*client_); }
+  bool poseValid() { return latestPoseValid(*client_); }
+  static bool hasFlag(const nlohmann::json& p, const char* flag) { return poseHasFlag(p, flag); }
   // Starts a check and waits for it; checks that poses were station_checking (and invalid) meanwhile. Returns the
   // check's report.
   nlohmann::json runCheck() {

@@ -54,6 +54,7 @@
 #include "tsattitude/daemon/frame_queue.h"
 #include "tsattitude/daemon/input_source.h"
 #include "tsattitude/daemon/live_image.h"
+#include "tsattitude/daemon/sample_mailbox.h"
 #include "tsattitude/formats/daemon_config.h"
 #include "tsattitude/model/reference_check.h"
 
@@ -71,11 +72,10 @@ struct SpotResult;
 
 namespace tsattitude::daemon {
 
-class SampleMailbox;
 class DeviceClockMapper;
 class RoundTripFloor;
 
-class DeviceInputs final : public InputSource, public StationControl {
+class DeviceInputs final : public MailboxInputSource, public StationControl {
  public:
   // image: when not null, every frame is offered to it (the live view's camera image; it copies at a bounded rate).
   DeviceInputs(const formats::DaemonConfig& config, FrameQueue& frames, LiveImage* image = nullptr);
@@ -88,13 +88,9 @@ class DeviceInputs final : public InputSource, public StationControl {
   // (they are named in the log and detached; see Lifetime). budget_ms < 0: wait for all, however long.
   bool stop(int budget_ms = -1) override;
 
-  int fd() const override;
-  void drain(const InclinometerSink& on_inclinometer, const StationSink& on_station) override;
-
   DeviceReport camera() const override;
   DeviceReport inclinometer() const override;
   DeviceReport station() const override;
-  std::uint64_t droppedSamples() const override;
   StationControl* stationControl() override { return this; }
 
   // The reference check (any thread).
@@ -161,11 +157,9 @@ class DeviceInputs final : public InputSource, public StationControl {
   bool pause(int ms);
 
   formats::DaemonConfig config_;
-  MonoNs max_age_ns_;
   FrameQueue& frames_;
   LiveImage* image_;
   std::string station_source_, inclinometer_source_, camera_source_;
-  std::unique_ptr<SampleMailbox> mailbox_;
   mutable std::mutex mutex_;  // slots
   Slot station_, inclinometer_, camera_;
   std::atomic<MonoNs> last_frame_ns_{-1};

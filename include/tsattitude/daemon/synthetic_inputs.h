@@ -11,13 +11,12 @@
 #include <thread>
 
 #include "tsattitude/daemon/input_source.h"
+#include "tsattitude/daemon/sample_mailbox.h"
 #include "tsattitude/daemon/synthetic.h"
 
 namespace tsattitude::daemon {
 
-class SampleMailbox;
-
-class SyntheticInputs final : public InputSource {
+class SyntheticInputs final : public MailboxInputSource {
  public:
   SyntheticInputs(const formats::DaemonConfig& config, const model::SensorModel& model, FrameQueue& frames);
   ~SyntheticInputs() override;
@@ -29,21 +28,15 @@ class SyntheticInputs final : public InputSource {
 
   Status start() override;
   bool stop(int budget_ms = -1) override;
-  int fd() const override;
-  void drain(const InclinometerSink& on_inclinometer, const StationSink& on_station) override;
   DeviceReport camera() const override;
   DeviceReport inclinometer() const override;
   DeviceReport station() const override;
-  std::uint64_t droppedSamples() const override;
 
  private:
   void run();
-  DeviceReport report(MonoNs last_sample_ns) const;
 
   SyntheticSensor sensor_;
-  MonoNs max_age_ns_;
   FrameQueue& frames_;
-  std::unique_ptr<SampleMailbox> mailbox_;
   std::atomic<bool> stop_{false};
   std::atomic<MonoNs> last_frame_ns_{-1};
   std::thread thread_;

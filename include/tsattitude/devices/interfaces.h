@@ -61,8 +61,8 @@ class TotalStation : public DeviceBase {
 
 struct InclinationSample {
   SampleMeta meta;
-  double x_rad = 0;  // η: inclination of the sensor's X axis against the horizontal
-  double y_rad = 0;  // μ: inclination of its Y axis
+  double eta_rad = 0;  // η: inclination of the sensor's X axis against the horizontal (docs/math.md eq 4)
+  double mu_rad = 0;   // μ: inclination of its Y axis
   double temperature_c = 0;
   bool has_temperature = false;
 };

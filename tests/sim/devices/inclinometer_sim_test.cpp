@@ -74,8 +74,8 @@ TEST_P(InclinometerSimTest, ReadingsFollowTheTiltedTable) {
     auto s = inc->read();
     ASSERT_TRUE(s.ok()) << s.message();
     double b = beta * kDeg, g = gamma * kDeg;
-    EXPECT_NEAR(s->x_rad, std::asin(-std::sin(b)), kTol) << beta << "," << gamma;
-    EXPECT_NEAR(s->y_rad, std::asin(std::sin(g) * std::cos(b)), kTol) << beta << "," << gamma;
+    EXPECT_NEAR(s->eta_rad, std::asin(-std::sin(b)), kTol) << beta << "," << gamma;
+    EXPECT_NEAR(s->mu_rad, std::asin(std::sin(g) * std::cos(b)), kTol) << beta << "," << gamma;
     EXPECT_TRUE(s->has_temperature);
     EXPECT_EQ(s->meta.source, link_);
   }

@@ -1,7 +1,8 @@
-// SampleMailbox (private to the daemon): how an input source's threads hand instrument samples to the loop
-// without blocking it. A fixed ring per instrument behind a mutex held for a copy (a push when full drops the
+// SampleMailbox: how an input source's threads hand instrument samples to the loop without blocking it. A fixed ring per instrument behind a mutex held for a copy (a push when full drops the
 // oldest, counted), and an eventfd the loop watches. It also keeps each instrument's last sample time, for the
 // health's age rule (input_source.h). Thread-safe: push from any thread, drain on the loop thread.
+// MailboxInputSource: the part of an InputSource that both sources share (fd, drain, the drop count and the
+// reports' age rule), over one mailbox.
 #pragma once
 
 #include <sys/eventfd.h>
@@ -102,6 +103,27 @@ class SampleMailbox {
   Ring<StationSample> station_;
   std::atomic<std::uint64_t> dropped_{0};
   std::atomic<MonoNs> last_inclinometer_ns_{-1}, last_station_ns_{-1};
+};
+
+class MailboxInputSource : public InputSource {
+ public:
+  explicit MailboxInputSource(MonoNs max_age_ns) : max_age_ns_(max_age_ns) {}
+  int fd() const override { return mailbox_.fd(); }
+  void drain(const InclinometerSink& on_inclinometer, const StationSink& on_station) override {
+    mailbox_.drain(on_inclinometer, on_station);
+  }
+  std::uint64_t droppedSamples() const override { return mailbox_.dropped(); }
+
+ protected:
+  // The report with the one health decision's age rule applied (last_sample_ns: its last sample, -1: none).
+  DeviceReport withSampleAge(DeviceReport report, MonoNs last_sample_ns) const {
+    report.health = applySampleAge(report.health, last_sample_ns, monotonicNowNs(), max_age_ns_);
+    return report;
+  }
+  SampleMailbox mailbox_;
+
+ private:
+  MonoNs max_age_ns_;
 };
 
 }  // namespace tsattitude::daemon
