@@ -1,5 +1,6 @@
 tsattitude_add_test(daemon_test
-  SOURCES alignment_test.cpp config_test.cpp event_loop_test.cpp pipeline_test.cpp sample_timing_test.cpp
+  SOURCES alignment_test.cpp config_test.cpp event_loop_test.cpp input_source_test.cpp pipeline_test.cpp
+          sample_timing_test.cpp
   DEPS tsattitude::daemon tsattitude::formats THREADED)
 # tsattituded as a process on loopback: the protocol, limits, truth, gpsd clients, signals.
 tsattitude_add_test(daemon_process_test SOURCES daemon_process_test.cpp

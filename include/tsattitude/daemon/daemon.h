@@ -2,8 +2,9 @@
 // before anything starts), the pipeline, the frame queue from the camera thread, the event loop with its signal
 // handling (SIGTERM/SIGINT stop cleanly; SIGHUP reloads the calibration atomically: a bad file keeps the old
 // model and says why), the query protocol server, the gpsd-compatible server, the live view (HTTP, optional),
-// systemd notification (READY, STATUS, WATCHDOG at half of WATCHDOG_USEC) and the input source (synthetic now; the devices once their drivers
-// are built in). One thread runs the loop; the synthetic camera runs in its own thread and only pushes frames.
+// systemd notification (READY, STATUS, WATCHDOG at half of WATCHDOG_USEC) and the one input source
+// (input_source.h: the devices or the synthetic sensor). One thread runs the loop; the input source's threads
+// only hand samples over.
 #pragma once
 
 #include <memory>
