@@ -6,13 +6,13 @@
 #include <memory>
 
 #include "probe.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/devices/geocom_codec.h"
 #include "tsattitude/devices/registry.h"
 
 namespace tsattitude::cli {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 struct LinkOptions {
   std::string port;
@@ -46,7 +46,7 @@ int fail(const std::string& message) {
   return 1;
 }
 
-void printAngle(const char* name, double rad) { std::printf("%s: %.9f rad (%.6f deg)\n", name, rad, rad * kRadToDeg); }
+void printAngle(const char* name, double rad) { std::printf("%s: %.9f rad (%.6f deg)\n", name, rad, rad * kDegPerRad); }
 
 std::function<int()> setupTotalStation(CLI::App& probe) {
   auto o = std::make_shared<LinkOptions>();
@@ -108,8 +108,8 @@ std::function<int()> setupInclinometer(CLI::App& probe) {
     std::printf("instrument: %s\n", id->c_str());
     auto s = inc.read();
     if (!s) return fail(s.message());
-    printAngle("x (eta)", s->x_rad);
-    printAngle("y (mu)", s->y_rad);
+    printAngle("x (eta)", s->eta_rad);
+    printAngle("y (mu)", s->mu_rad);
     if (s->has_temperature) std::printf("temperature: %.2f C\n", s->temperature_c);
     return 0;
   };
@@ -138,7 +138,7 @@ std::function<int()> setupTable(CLI::App& probe) {
     if (!s) return fail(s.message());
     for (size_t i = 0; i < 3; ++i) {
       std::printf("axis %zu: %.5f deg (%.9f rad), rate %.5f deg/s, profile %s\n", i + 1, s->position_deg[i],
-                  s->position_deg[i] / kRadToDeg, s->rate_deg_s[i], s->profile_complete[i] ? "complete" : "running");
+                  s->position_deg[i] / kDegPerRad, s->rate_deg_s[i], s->profile_complete[i] ? "complete" : "running");
     }
     return 0;
   };

@@ -83,7 +83,7 @@ InclinometerOutcome readSteadyInclinometer(devices::Inclinometer& inclinometer,
         out.silent = isSilence(inclinometer.health());
         break;
       }
-      r.eta_rad.push_back(sample->x_rad), r.mu_rad.push_back(sample->y_rad);
+      r.eta_rad.push_back(sample->eta_rad), r.mu_rad.push_back(sample->mu_rad);
     }
     if (int(r.eta_rad.size()) != s.inclinometer_samples) continue;
     if (sampleStats(r.eta_rad).spread <= s.inclinometer_window_rad &&

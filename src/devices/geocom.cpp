@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/devices/geocom.h"
 
 #include <cstdint>
@@ -8,7 +9,6 @@
 namespace tsattitude::devices {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 std::string formatG(double v) {
   char b[64];
@@ -208,8 +208,8 @@ Result<StationSample> GeoComTotalStation::angleSample(int rpc, const GeoComReply
 }
 
 std::string GeoComTotalStation::implausible(const StationSample& s, bool with_distance) const {
-  const bool v_ok = s.v_rad >= 0 && (tracking_ ? s.v_rad <= kPi : s.v_rad < 2 * kPi);
-  if (!(s.hz_rad >= 0 && s.hz_rad < 2 * kPi) || !v_ok) {
+  const bool v_ok = s.v_rad >= 0 && (tracking_ ? s.v_rad <= kPi : s.v_rad < kTwoPi);
+  if (!(s.hz_rad >= 0 && s.hz_rad < kTwoPi) || !v_ok) {
     return "angles outside their range: Hz " + formatG(s.hz_rad) + " rad, V " + formatG(s.v_rad) + " rad" +
            (tracking_ ? " (tracking: face 1)" : "");
   }

@@ -1,3 +1,4 @@
+#include "tsattitude/base/units.h"
 #include "tsattitude/devices/inclinometer.h"
 
 #include <cmath>
@@ -10,7 +11,6 @@
 namespace tsattitude::devices {
 
 namespace {
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 }  // namespace
 
 Result<InclinometerProtocol> parseInclinometerProtocol(const std::string& name) {
@@ -139,16 +139,16 @@ Result<InclinationSample> SerialInclinometer::read() {
   if (std::fabs(r->x_rad) >= limit || std::fabs(r->y_rad) >= limit ||
       sx * sx + sy * sy >= 1.0) {
     char buf[160];
-    std::snprintf(buf, sizeof buf, "x %.4f°, y %.4f° outside the rated ±%.3f°", r->x_rad * kRadToDeg,
-                  r->y_rad * kRadToDeg, options_.rated_range_rad * kRadToDeg);
+    std::snprintf(buf, sizeof buf, "x %.4f°, y %.4f° outside the rated ±%.3f°", r->x_rad * kDegPerRad,
+                  r->y_rad * kDegPerRad, options_.rated_range_rad * kDegPerRad);
     onOutOfRange(t, buf);
     return makeError(transport_->name() + ": out of range: " + buf);
   }
   onGoodSample(t);
   InclinationSample s;
   s.meta = meta(t);
-  s.x_rad = r->x_rad;
-  s.y_rad = r->y_rad;
+  s.eta_rad = r->x_rad;  // the X axis's inclination is η, the Y axis's μ (docs/math.md)
+  s.mu_rad = r->y_rad;
   s.temperature_c = r->temperature_c;
   s.has_temperature = r->has_temperature;
   return s;

@@ -124,7 +124,7 @@ class FakeInclinometer final : public devices::Inclinometer {
       case Failure::kNone: {
         onGoodSample(MonotonicClock::instance().nowNs());
         devices::InclinationSample s;
-        s.x_rad = 0.01, s.y_rad = -0.02;
+        s.eta_rad = 0.01, s.mu_rad = -0.02;
         return s;
       }
       case Failure::kTimeout:

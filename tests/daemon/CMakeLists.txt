@@ -1,6 +1,6 @@
 tsattitude_add_test(daemon_test
-  SOURCES alignment_test.cpp config_test.cpp event_loop_test.cpp pipeline_test.cpp sample_timing_test.cpp
-    gpsd_reports_test.cpp
+  SOURCES alignment_test.cpp config_test.cpp event_loop_test.cpp gpsd_reports_test.cpp input_source_test.cpp
+          pipeline_test.cpp sample_timing_test.cpp
   DEPS tsattitude::daemon tsattitude::formats THREADED)
 # tsattituded as a process on loopback: the protocol, limits, truth, gpsd clients, signals.
 tsattitude_add_test(daemon_process_test SOURCES daemon_process_test.cpp
@@ -31,6 +31,10 @@ tsattitude_add_test(daemon_requests_test SOURCES requests_test.cpp DEPS tsattitu
 tsattitude_add_test(daemon_devices_e2e_test SOURCES devices_e2e_test.cpp DEPS tsattitude::base
   nlohmann_json::nlohmann_json TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_devices_e2e_test tsattituded tsattitude-sim)
+# The configured camera settings reach the fake GigE camera (read back over a control connection of the test's).
+tsattitude_add_test(daemon_camera_settings_test SOURCES camera_settings_test.cpp DEPS tsattitude::base
+  tsattitude::camera nlohmann_json::nlohmann_json TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_camera_settings_test tsattituded tsattitude-sim)
 tsattitude_add_test(daemon_demo_test SOURCES demo_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
   TIMEOUT 240 LABELS daemon RESOURCE_LOCK gige_loopback)
 add_dependencies(daemon_demo_test tsattituded tsattitude-sim tsattitude)

@@ -88,8 +88,9 @@ class SimProcess {
   }
 
   // The daemon's configuration for this virtual sensor: its true calibration and the simulators' noise.
+  // camera: more settings of devices.camera, e.g. "exposure_us: 4000".
   std::string daemonConfig(const std::string& extra = "", const std::string& server = "{port: 0, history: 2000}",
-                           const std::string& gpsd = "{enabled: true, port: 0}") const {
+                           const std::string& gpsd = "{enabled: true, port: 0}", const std::string& camera = "") const {
     return "calibration: " + get("calibration") +
            "\nsource: devices\n"
            "devices:\n"
@@ -98,7 +99,7 @@ class SimProcess {
            "  inclinometer: {port: " + get("inclinometer") + ", protocol: " + get("inclinometer_protocol") +
            ", baud: 9600, " + instrumentTiming() + "}\n"
            "  camera: {source: \"" + get("camera") + "\", timing: {clock: " + get("camera_clock") +
-           ", marks: " + get("camera_marks") + ", sigma_ms: 0.05}}\n" + kSimNoise +
+           ", marks: " + get("camera_marks") + ", sigma_ms: 0.05}" + (camera.empty() ? "" : ", " + camera) + "}\n" + kSimNoise +
            "server: " + server + "\n"
            "gpsd: " + gpsd + "\n" + extra;
   }
@@ -132,6 +133,32 @@ inline bool devicesGoodAndPoseValid(LineClient& client) {
     if ((*s)["devices"][d]["state"] != "good") return false;
   }
   return (*s)["last_pose"].is_object() && (*s)["last_pose"]["valid"] == true;
+}
+
+// The daemon's latest pose (`pose` request: null when none or outdated).
+inline nlohmann::json latestPose(LineClient& client) {
+  auto p = client.request("pose");
+  return p ? (*p)["pose"] : nlohmann::json();
+}
+inline bool latestPoseValid(LineClient& client) {
+  auto p = latestPose(client);
+  return p.is_object() && p["valid"] == true;
+}
+inline bool poseHasFlag(const nlohmann::json& pose, const char* flag) {
+  if (!pose.is_object()) return false;
+  for (const auto& f : pose["flags"]) {
+    if (f == flag) return true;
+  }
+  return false;
+}
+// One command line to the simulator's control FIFO (SimProcess started with --control FIFO); false if not written.
+inline bool writeControl(const std::string& fifo, const std::string& command) {
+  const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+  if (fd < 0) return false;
+  const std::string l = command + "\n";
+  const bool ok = ::write(fd, l.data(), l.size()) == ssize_t(l.size());
+  ::close(fd);
+  return ok;
 }
 
 // motion-truth.jsonl, interpolated linearly (the trajectory is a slow sinusoid: over the 10 ms between lines the

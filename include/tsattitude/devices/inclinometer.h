@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "tsattitude/base/units.h"
 #include "tsattitude/devices/inclinometer_codecs.h"
 #include "tsattitude/devices/interfaces.h"
 #include "tsattitude/serial/splitters.h"
@@ -23,7 +24,7 @@ const char* toString(InclinometerProtocol protocol);
 
 struct InclinometerOptions {
   InclinometerProtocol protocol = InclinometerProtocol::kJewellAscii;
-  double rated_range_rad = 15.0 * 3.14159265358979323846 / 180.0;
+  double rated_range_rad = 15.0 * kRadPerDeg;
   // 1 s: the sensors answer a poll within ~100 ms (5 Hz auto-report rate of the DMH family); a second is a dead line.
   int timeout_ms = 1000;
   int retries = 1;

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "sim_test_util.h"
+#include "tsattitude/base/units.h"
 #include "tsattitude/devices/inclinometer.h"
 #include "tsattitude/serial/serial_port.h"
 #include "tsattitude/sim/devices/inclinometer_sim.h"
@@ -19,9 +20,8 @@ using devices::InclinometerProtocol;
 using devices::SerialInclinometer;
 using testing::eventually;
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 // 6σ of the simulator's 0.0025° noise, plus the wire's 0.001° resolution (ASCII and BCD both carry 3 decimals).
-constexpr double kTol = (6 * 0.0025 + 0.001) * kDeg;
+constexpr double kTol = (6 * 0.0025 + 0.001) * kRadPerDeg;
 constexpr double kNivelRangeRad = 3.0e-3;  // NIVEL210 variant C
 
 struct Param {
@@ -39,7 +39,7 @@ class InclinometerSimTest : public ::testing::TestWithParam<Param> {
     c.protocol = GetParam().sim;
     c.xdr = GetParam().xdr;
     c.xdr_order = GetParam().order;
-    if (GetParam().sim == InclinometerSimProtocol::kNivel) c.range_deg = kNivelRangeRad / kDeg;
+    if (GetParam().sim == InclinometerSimProtocol::kNivel) c.range_deg = kNivelRangeRad / kRadPerDeg;
     sim_ = std::make_unique<InclinometerSimulator>(c, world_, table_);
     ASSERT_TRUE(sim_->start(Endpoint{Endpoint::kPty, link_, 0}).ok());
   }
@@ -73,9 +73,9 @@ TEST_P(InclinometerSimTest, ReadingsFollowTheTiltedTable) {
     table_.setPosition(3, gamma, now);
     auto s = inc->read();
     ASSERT_TRUE(s.ok()) << s.message();
-    double b = beta * kDeg, g = gamma * kDeg;
-    EXPECT_NEAR(s->x_rad, std::asin(-std::sin(b)), kTol) << beta << "," << gamma;
-    EXPECT_NEAR(s->y_rad, std::asin(std::sin(g) * std::cos(b)), kTol) << beta << "," << gamma;
+    double b = beta * kRadPerDeg, g = gamma * kRadPerDeg;
+    EXPECT_NEAR(s->eta_rad, std::asin(-std::sin(b)), kTol) << beta << "," << gamma;
+    EXPECT_NEAR(s->mu_rad, std::asin(std::sin(g) * std::cos(b)), kTol) << beta << "," << gamma;
     EXPECT_TRUE(s->has_temperature);
     EXPECT_EQ(s->meta.source, link_);
   }
