@@ -40,8 +40,7 @@ devices::Health driverHealth(const devices::DeviceBase& d, const std::string& me
 }
 
 constexpr devices::HealthState kGood = devices::HealthState::kGood, kNoData = devices::HealthState::kNoData,
-                               kNotConnected = devices::HealthState::kNotConnected,
-                               kOutOfRange = devices::HealthState::kOutOfRange;
+                               kNotConnected = devices::HealthState::kNotConnected;
 
 // A polled instrument's sample, stamped from its request and reply (sample_timing.h), with its source and errors.
 template <typename Sample>

@@ -103,14 +103,20 @@ void ConfigSection::integers(const char* key, int* out, std::size_t count, int m
       return rd.fail(list, field, "expected a list of " + std::to_string(count) + " integers");
     }
     for (std::size_t i = 0; i < count && !rd.failed(); ++i) {
-      auto v = list[i].IsScalar() ? parseInt(trim(list[i].Scalar())) : std::nullopt;
-      if (!v) return rd.fail(list[i], YamlReader::index(field, i), "expected an integer");
-      if (*v < min || *v > max) {
+      // A plain value, not an optional across the checks: GCC's -O1 (the sanitizer presets) warns that a
+      // std::optional<long> may be used uninitialised here (a false positive, an error under -Werror).
+      long value = 0;
+      bool parsed = false;
+      if (list[i].IsScalar()) {
+        if (const auto v = parseInt(trim(list[i].Scalar()))) value = *v, parsed = true;
+      }
+      if (!parsed) return rd.fail(list[i], YamlReader::index(field, i), "expected an integer");
+      if (value < min || value > max) {
         return rd.fail(list[i], YamlReader::index(field, i),
                        "must be within [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
                            list[i].Scalar());
       }
-      out[i] = static_cast<int>(*v);
+      out[i] = static_cast<int>(value);
     }
   });
 }

@@ -10,6 +10,7 @@
 
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
+#include "tsattitude/devices/registry.h"
 #include "tsattitude/formats/station.h"
 #include "yaml_load.h"
 #include "yaml_reader.h"
@@ -67,8 +68,9 @@ void spotFinder(YamlReader& rd, const YAML::Node& n, const std::string& field, s
   rd.integer(n, field, "roi_radius_px", &f->roi_radius_px, 4, 1024);
 }
 
+// The protocol names are the driver registry's (devices/registry.h): a new driver needs no change here.
 void serialDevice(YamlReader& rd, const YAML::Node& n, const std::string& field, SerialDeviceConfig* d,
-                  std::initializer_list<const char*> protocols) {
+                  devices::DeviceKind kind) {
   if (!rd.section(n, field, {"port", "protocol", "baud", "timing", "timeout_ms", "retries"})) {
     if (!rd.failed()) rd.fail(n, field, "missing (source: devices needs port, protocol and baud)");
     return;
@@ -82,7 +84,7 @@ void serialDevice(YamlReader& rd, const YAML::Node& n, const std::string& field,
   if (d->port.empty()) return rd.fail(n, field + ".port", "missing");
   if (d->protocol.empty()) return rd.fail(n, field + ".protocol", "missing");
   if (d->baud == 0) return rd.fail(n, field + ".baud", "missing");
-  rd.oneOf(n, field, "protocol", d->protocol, protocols);
+  rd.oneOf(n, field, "protocol", d->protocol, devices::protocolNames(kind));
   if (!rd.failed()) sampleTiming(rd, n["timing"], field + ".timing", &d->timing);
 }
 
@@ -193,9 +195,10 @@ void devicesSection(YamlReader& rd, const YAML::Node& root, DaemonConfig* c) {
     rd.fail(root, "devices", "missing (source: devices needs total_station, inclinometer and camera)");
   }
   if (!rd.section(devices, "devices", {"total_station", "inclinometer", "camera"}) || c->source != "devices") return;
-  serialDevice(rd, devices["total_station"], "devices.total_station", &c->total_station, {"geocom"});
+  serialDevice(rd, devices["total_station"], "devices.total_station", &c->total_station,
+               tsattitude::devices::DeviceKind::kTotalStation);
   serialDevice(rd, devices["inclinometer"], "devices.inclinometer", &c->inclinometer,
-               {"jewell-ascii", "bcd68", "nivel"});
+               tsattitude::devices::DeviceKind::kInclinometer);
   camera(rd, devices, &c->camera);
 }
 

@@ -231,4 +231,15 @@ void YamlReader::oneOf(const YAML::Node& map, const std::string& parent, const c
   fail(child(map, key), join(parent, key), "'" + value + "' is not one of: " + listed(allowed));
 }
 
+void YamlReader::oneOf(const YAML::Node& map, const std::string& parent, const char* key, const std::string& value,
+                       const std::vector<std::string>& allowed) {
+  if (failed()) return;
+  std::string list;
+  for (const std::string& a : allowed) {
+    if (value == a) return;
+    list += (list.empty() ? "" : ", ") + a;
+  }
+  fail(child(map, key), join(parent, key), "'" + value + "' is not one of: " + list);
+}
+
 }  // namespace tsattitude::formats

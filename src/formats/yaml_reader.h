@@ -74,6 +74,8 @@ class YamlReader {
   // `value` (read from map[key]) must be one of `allowed`.
   void oneOf(const YAML::Node& map, const std::string& parent, const char* key, const std::string& value,
              std::initializer_list<const char*> allowed);
+  void oneOf(const YAML::Node& map, const std::string& parent, const char* key, const std::string& value,
+             const std::vector<std::string>& allowed);
 
   // The value of a scalar node as a finite number; 0 after an error.
   double numberOf(const YAML::Node& n, const std::string& field);
