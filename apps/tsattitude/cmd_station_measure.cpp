@@ -30,7 +30,6 @@ namespace tsattitude::cli {
 // Named, not anonymous: the program is a unity build and its files share translation units.
 namespace station_measure {
 
-
 struct StationMeasureOptions {
   std::string port, control, station, output, points;
   double instrument_height_m = 0;  // without --station
@@ -43,11 +42,6 @@ struct StationMeasureOptions {
 int measureFail(const std::string& message) {
   std::cerr << "tsattitude station measure: " << message << "\n";
   return 1;
-}
-
-double wrapTwoPi(double a) {
-  a = std::fmod(a, kTwoPi);
-  return a < 0 ? a + kTwoPi : a;
 }
 
 Result<std::unique_ptr<serial::ByteTransport>> openStationPort(const StationMeasureOptions& o) {

@@ -11,12 +11,6 @@ namespace tsattitude::model {
 
 namespace {
 
-
-double wrapPi(double a) {
-  a = std::remainder(a, kTwoPi);
-  return a <= -kPi ? a + kTwoPi : a;
-}
-
 std::string describe(const char* what, double value, double limit, const char* unit) {
   char b[96];
   std::snprintf(b, sizeof b, "%s %.1f%s beyond %.1f%s", what, value, unit, limit, unit);

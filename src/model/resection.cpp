@@ -12,16 +12,6 @@ namespace tsattitude::model {
 
 namespace {
 
-
-double wrapPi(double a) {
-  a = std::remainder(a, kTwoPi);
-  return a <= -kPi ? a + kTwoPi : a;
-}
-double wrapTwoPi(double a) {
-  a = std::fmod(a, kTwoPi);
-  return a < 0 ? a + kTwoPi : a;
-}
-
 // Regularised lower incomplete gamma P(a, x) (series below a + 1, Lentz's continued fraction above).
 double gammaP(double a, double x) {
   if (x <= 0) return 0;

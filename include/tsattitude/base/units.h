@@ -3,6 +3,8 @@
 // speaks them (files, the protocol, the table controller, reports), converted with these.
 #pragma once
 
+#include <cmath>
+
 namespace tsattitude {
 
 inline constexpr double kPi = 3.14159265358979323846;
@@ -14,5 +16,15 @@ inline constexpr double kRadPerArcsec = kRadPerDeg / 3600;
 
 constexpr double degToRad(double deg) { return deg * kRadPerDeg; }
 constexpr double radToDeg(double rad) { return rad * kDegPerRad; }
+
+// An angle in (−π, π] (a difference of directions), and in [0, 2π) (a direction such as Hz).
+inline double wrapPi(double a_rad) {
+  a_rad = std::remainder(a_rad, kTwoPi);
+  return a_rad <= -kPi ? a_rad + kTwoPi : a_rad;
+}
+inline double wrapTwoPi(double a_rad) {
+  a_rad = std::fmod(a_rad, kTwoPi);
+  return a_rad < 0 ? a_rad + kTwoPi : a_rad;
+}
 
 }  // namespace tsattitude

@@ -28,17 +28,6 @@ void GeoComSimulator::loseLock() {
   lock_status_ = 0;
 }
 
-namespace {
-double wrapPi(double a) {
-  a = std::remainder(a, kTwoPi);
-  return a <= -kPi ? a + kTwoPi : a;
-}
-double wrapTwoPi(double a) {
-  a = std::fmod(a, kTwoPi);
-  return a < 0 ? a + kTwoPi : a;
-}
-}  // namespace
-
 void GeoComSimulator::knock(double dn_m, double de_m, double dh_m, double turn_rad) {
   std::lock_guard<std::mutex> lock(knock_mutex_);
   knock_.dn_m += dn_m;
