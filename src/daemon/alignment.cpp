@@ -57,13 +57,13 @@ AlignedInclinometer alignInclinometer(const SampleBuffer<InclinometerSample>& bu
     if (const InclinometerSample* l = buffer.latest()) {  // the raw values shown with a stale pose
       r.eta_rad = l->eta_rad;
       r.mu_rad = l->mu_rad;
-      r.error_count = l->error_count;
+      r.error_count = l->meta.error_count;
     }
     return r;
   }
   r.eta_rad = a->eta_rad + w * (b->eta_rad - a->eta_rad);
   r.mu_rad = a->mu_rad + w * (b->mu_rad - a->mu_rad);
-  r.error_count = b->error_count;
+  r.error_count = b->meta.error_count;
   return r;
 }
 
@@ -78,7 +78,7 @@ AlignedStation alignStation(const SampleBuffer<StationSample>& buffer, MonoNs t,
       r.v_rad = l->v_rad;
       r.slope_distance_m = l->slope_distance_m;
       r.locked = l->locked;
-      r.error_count = l->error_count;
+      r.error_count = l->meta.error_count;
     }
     return r;
   }
@@ -99,7 +99,7 @@ AlignedStation alignStation(const SampleBuffer<StationSample>& buffer, MonoNs t,
   r.v_rad = a->v_rad + w * (b->v_rad - a->v_rad);
   r.slope_distance_m = a->slope_distance_m + w * (b->slope_distance_m - a->slope_distance_m);
   r.locked = a->locked && b->locked;
-  r.error_count = b->error_count;
+  r.error_count = b->meta.error_count;
   return r;
 }
 

@@ -42,16 +42,16 @@ devices::Health driverHealth(const devices::DeviceBase& d, const std::string& me
 constexpr devices::HealthState kGood = devices::HealthState::kGood, kNoData = devices::HealthState::kNoData,
                                kNotConnected = devices::HealthState::kNotConnected;
 
-// A polled instrument's sample, stamped from its request and reply (sample_timing.h), with its source and errors.
+// A driver's sample as the pipeline takes it: stamped from its request and reply (sample_timing.h), named by the
+// daemon's own name for the device (which outlives the driver), with the errors so far.
 template <typename Sample>
-Sample polledSample(const formats::SerialDeviceConfig& device, MonoNs t0, MonoNs t1, RoundTripFloor& rtt_floor,
-                    const std::string& source, std::uint32_t errors) {
-  Sample s;
+Sample polledSample(Sample s, const formats::SerialDeviceConfig& device, MonoNs t0, MonoNs t1,
+                    RoundTripFloor& rtt_floor, const std::string& source, std::uint32_t errors) {
   const Stamp at = polledStamp(device.timing, t0, t1, rtt_floor.add(t1 - t0));
   s.t_ns = at.t_ns;
   s.sigma_t_ns = at.sigma_ns;
-  s.source = source.c_str();
-  s.error_count = errors;
+  s.meta.source = source.c_str();
+  s.meta.error_count = errors;
   return s;
 }
 
@@ -421,10 +421,7 @@ DeviceInputs::Step DeviceInputs::measureStation(devices::TotalStation& ts, Track
     }
     return Step::kGoOn;
   }
-  auto s = polledSample<StationSample>(config_.total_station, t0, t1, rtt_floor, station_source_, errors());
-  s.hz_rad = m->hz_rad;
-  s.v_rad = m->v_rad;
-  s.slope_distance_m = m->slope_distance_m;
+  auto s = polledSample(*m, config_.total_station, t0, t1, rtt_floor, station_source_, errors());
   s.locked = m->distance_valid;
   mailbox_.push(s);
   if (!m->distance_valid) {
@@ -504,9 +501,7 @@ void DeviceInputs::inclinometerThread() {
       if (inc.health().state == kNotConnected && !pause(50)) break;
       continue;
     }
-    auto s = polledSample<InclinometerSample>(config_.inclinometer, t0, t1, rtt_floor, inclinometer_source_, errors());
-    s.eta_rad = r->eta_rad;
-    s.mu_rad = r->mu_rad;
+    auto s = polledSample(*r, config_.inclinometer, t0, t1, rtt_floor, inclinometer_source_, errors());
     mailbox_.push(s);
     setHealth(inclinometer_, {kGood, 0, "reading"}, errors(), "inclinometer");
   }

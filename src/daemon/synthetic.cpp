@@ -89,7 +89,7 @@ InclinometerSample SyntheticSensor::inclinometerAt(MonoNs t_ns, std::mt19937_64&
   s.t_ns = t_ns;
   s.eta_rad = std::asin(up_in_inclinometer.x()) + n(rng);
   s.mu_rad = std::asin(up_in_inclinometer.y()) + n(rng);
-  s.source = "synthetic";
+  s.meta.source = "synthetic";
   return s;
 }
 
@@ -108,7 +108,7 @@ StationSample SyntheticSensor::stationAt(MonoNs t_ns, std::mt19937_64& rng) cons
   s.v_rad = std::acos(rel.z() / d) + na(rng);
   s.slope_distance_m = d + nd(rng);
   s.locked = true;
-  s.source = "synthetic";
+  s.meta.source = "synthetic";
   return s;
 }
 

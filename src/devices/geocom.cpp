@@ -204,6 +204,7 @@ Result<StationSample> GeoComTotalStation::angleSample(int rpc, const GeoComReply
   }
   onGoodSample(t);
   s.meta = meta(t);
+  s.t_ns = t;
   return s;
 }
 

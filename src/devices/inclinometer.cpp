@@ -128,7 +128,7 @@ Result<InclinometerReading> SerialInclinometer::poll() {
                    std::to_string(options_.timeout_ms) + " ms (timeout)");
 }
 
-Result<InclinationSample> SerialInclinometer::read() {
+Result<InclinometerSample> SerialInclinometer::read() {
   auto r = poll();
   if (!r) return r.error();
   MonoNs t = clock().nowNs();
@@ -145,8 +145,9 @@ Result<InclinationSample> SerialInclinometer::read() {
     return makeError(transport_->name() + ": out of range: " + buf);
   }
   onGoodSample(t);
-  InclinationSample s;
+  InclinometerSample s;
   s.meta = meta(t);
+  s.t_ns = t;
   s.eta_rad = r->x_rad;  // the X axis's inclination is η, the Y axis's μ (docs/math.md)
   s.mu_rad = r->y_rad;
   s.temperature_c = r->temperature_c;

@@ -118,12 +118,12 @@ class FakeInclinometer final : public devices::Inclinometer {
   }
   int reads = 0;
   Result<std::string> identify() override { return std::string("fake"); }
-  Result<devices::InclinationSample> read() override {
+  Result<devices::InclinometerSample> read() override {
     ++reads;
     switch (f_) {
       case Failure::kNone: {
         onGoodSample(MonotonicClock::instance().nowNs());
-        devices::InclinationSample s;
+        devices::InclinometerSample s;
         s.eta_rad = 0.01, s.mu_rad = -0.02;
         return s;
       }

@@ -13,13 +13,27 @@ namespace {
 
 constexpr MonoNs kMs = 1'000'000;
 
+// Samples as the drivers hand them over (devices/interfaces.h), from "test" with `errors` so far.
+InclinometerSample inc(MonoNs t, double eta, double mu, std::uint64_t errors) {
+  InclinometerSample s;
+  s.t_ns = t, s.eta_rad = eta, s.mu_rad = mu;
+  s.meta = {t, "test", errors};
+  return s;
+}
+StationSample sta(MonoNs t, double hz, double v, double d, bool locked, std::uint64_t errors) {
+  StationSample s;
+  s.t_ns = t, s.hz_rad = hz, s.v_rad = v, s.slope_distance_m = d, s.distance_valid = true, s.locked = locked;
+  s.meta = {t, "test", errors};
+  return s;
+}
+
 TEST(AlignmentTest, InterpolatesBetweenBracketingSamples) {
   testing::FakeClock clock;
   SampleBuffer<InclinometerSample> buf(8);
   const MonoNs t0 = clock.nowNs();
-  buf.push({t0, 0.010, -0.020, "test", 0});
+  buf.push(inc(t0, 0.010, -0.020, 0));
   clock.advanceNs(20 * kMs);
-  buf.push({clock.nowNs(), 0.014, -0.010, "test", 3});
+  buf.push(inc(clock.nowNs(), 0.014, -0.010, 3));
   const AlignedInclinometer a = alignInclinometer(buf, t0 + 5 * kMs, 100 * kMs);  // a quarter of the way
   EXPECT_TRUE(a.fresh);
   EXPECT_TRUE(a.interpolated);
@@ -32,8 +46,8 @@ TEST(AlignmentTest, InterpolatesBetweenBracketingSamples) {
 
 TEST(AlignmentTest, HzInterpolatesTheShortWayAcrossZero) {
   SampleBuffer<StationSample> buf(8);
-  buf.push({1000 * kMs, kTwoPi - 0.002, 1.5, 100.0, true, "test", 0});
-  buf.push({1010 * kMs, 0.002, 1.6, 100.2, true, "test", 0});
+  buf.push(sta(1000 * kMs, kTwoPi - 0.002, 1.5, 100.0, true, 0));
+  buf.push(sta(1010 * kMs, 0.002, 1.6, 100.2, true, 0));
   const AlignedStation mid = alignStation(buf, 1005 * kMs, 100 * kMs);
   ASSERT_TRUE(mid.fresh && mid.interpolated);
   EXPECT_NEAR(mid.hz_rad, 0.0, 1e-12);  // not π, which a naive average gives
@@ -45,8 +59,8 @@ TEST(AlignmentTest, HzInterpolatesTheShortWayAcrossZero) {
 
 TEST(AlignmentTest, NearestWithinMaxAgeWhenNotBracketed) {
   SampleBuffer<InclinometerSample> buf(8);
-  buf.push({100 * kMs, 0.01, 0.02, "test", 0});
-  buf.push({120 * kMs, 0.03, 0.04, "test", 0});
+  buf.push(inc(100 * kMs, 0.01, 0.02, 0));
+  buf.push(inc(120 * kMs, 0.03, 0.04, 0));
   const AlignedInclinometer after_last = alignInclinometer(buf, 150 * kMs, 50 * kMs);
   EXPECT_TRUE(after_last.fresh);
   EXPECT_FALSE(after_last.interpolated);
@@ -63,7 +77,7 @@ TEST(AlignmentTest, NearestWithinMaxAgeWhenNotBracketed) {
 TEST(AlignmentTest, BeyondMaxAgeIsStale) {
   testing::FakeClock clock;
   SampleBuffer<StationSample> buf(8);
-  buf.push({clock.nowNs(), 1.0, 1.5, 50.0, true, "test", 0});
+  buf.push(sta(clock.nowNs(), 1.0, 1.5, 50.0, true, 0));
   clock.advanceNs(101 * kMs);
   const AlignedStation a = alignStation(buf, clock.nowNs(), 100 * kMs);
   EXPECT_FALSE(a.fresh);
@@ -77,8 +91,8 @@ TEST(AlignmentTest, BeyondMaxAgeIsStale) {
 
 TEST(AlignmentTest, NoInterpolationAcrossALostLock) {
   SampleBuffer<StationSample> buf(8);
-  buf.push({100 * kMs, 1.0, 1.5, 50.0, true, "test", 0});
-  buf.push({110 * kMs, 1.1, 1.6, 51.0, false, "test", 0});
+  buf.push(sta(100 * kMs, 1.0, 1.5, 50.0, true, 0));
+  buf.push(sta(110 * kMs, 1.1, 1.6, 51.0, false, 0));
   const AlignedStation near_locked = alignStation(buf, 102 * kMs, 100 * kMs);
   EXPECT_TRUE(near_locked.locked);
   EXPECT_FALSE(near_locked.interpolated);
@@ -89,8 +103,8 @@ TEST(AlignmentTest, NoInterpolationAcrossALostLock) {
 
 TEST(AlignmentTest, RingKeepsOrderAndDropsOutOfOrderSamples) {
   SampleBuffer<InclinometerSample> buf(4);
-  for (int i = 1; i <= 10; ++i) EXPECT_TRUE(buf.push({i * kMs, 0.001 * i, 0, "test", 0}));
-  EXPECT_FALSE(buf.push({5 * kMs, 0, 0, "test", 0}));
+  for (int i = 1; i <= 10; ++i) EXPECT_TRUE(buf.push(inc(i * kMs, 0.001 * i, 0, 0)));
+  EXPECT_FALSE(buf.push(inc(5 * kMs, 0, 0, 0)));
   EXPECT_EQ(buf.size(), 4u);
   EXPECT_EQ(buf.at(0).t_ns, 7 * kMs);
   EXPECT_EQ(buf.latest()->t_ns, 10 * kMs);

@@ -71,7 +71,7 @@ TEST(InputSourceTest, SyntheticSourceFeedsTheQueueAndTheMailbox) {
   while ((inclinometer < 10 || station < 10 || spots < 10) && std::chrono::steady_clock::now() < end) {
     pollfd p{in.fd(), POLLIN, 0};
     ::poll(&p, 1, 100);
-    in.drain([&](const InclinometerSample& i) { inclinometer += i.source == std::string("synthetic"); },
+    in.drain([&](const InclinometerSample& i) { inclinometer += i.meta.source == std::string("synthetic"); },
              [&](const StationSample& t) { station += t.locked; });
     SpotSample f;
     while (frames.pop(&f)) spots += f.valid;

@@ -8,9 +8,11 @@
 
 #include <cstdint>
 #include <string>
+#include <type_traits>
 
 #include "tsattitude/base/clock.h"
 #include "tsattitude/devices/device.h"
+#include "tsattitude/devices/interfaces.h"
 
 namespace tsattitude::daemon {
 
@@ -25,25 +27,13 @@ struct SpotSample {
   double sigma_t_ns = 0;    // t_ns's 1σ (sample_timing.h)
 };
 
-struct InclinometerSample {
-  MonoNs t_ns = 0;         // when the reading was measured (sample_timing.h)
-  double eta_rad = 0, mu_rad = 0;
-  const char* source = "";  // e.g. "jewell-ascii:/dev/ttyUSB1", "synthetic"; static lifetime
-  std::uint32_t error_count = 0;  // the driver's parse/transport errors so far
-  double sigma_t_ns = 0;          // t_ns's 1σ (sample_timing.h)
-};
+// The instruments' samples are the device layer's own (devices/interfaces.h), the same type from the driver to
+// the pipeline: the daemon only sets their timing (t_ns, sigma_t_ns), the station's lock and meta.source.
+using devices::InclinometerSample;
+using devices::StationSample;
+static_assert(std::is_trivially_copyable_v<InclinometerSample> && std::is_trivially_copyable_v<StationSample>,
+              "samples cross the daemon's mailbox by copy, without allocating");
 
-struct StationSample {
-  MonoNs t_ns = 0;         // when the reading was measured (sample_timing.h)
-  double hz_rad = 0, v_rad = 0, slope_distance_m = 0;
-  bool locked = false;  // ATR lock on the prism; an unlocked sample is not used
-  const char* source = "";
-  std::uint32_t error_count = 0;
-  double sigma_t_ns = 0;  // t_ns's 1σ (sample_timing.h)
-};
-
-// The state as the protocol writes it (docs/protocol.md): "not_connected", "no_data", "out_of_range",
-// "device_error", "good".
 const char* protocolName(devices::HealthState state);
 
 }  // namespace tsattitude::daemon

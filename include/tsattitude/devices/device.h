@@ -30,10 +30,13 @@ struct Health {
   std::string detail;   // the code's name, or why not connected / out of range
 };
 
+// Trivially copyable, so a sample crosses the daemon's queues without allocating. `source` points at the driver's
+// own name (valid while the driver lives); whoever keeps a sample longer points it at a name of its own (the
+// daemon: its configured device name).
 struct SampleMeta {
-  MonoNs t_ns = 0;               // CLOCK_MONOTONIC when the reply's last byte arrived
-  std::string source;            // the device path or address
-  std::uint64_t error_count = 0; // errors (timeouts, bad frames, error codes) so far on this device
+  MonoNs t_ns = 0;                // CLOCK_MONOTONIC when the reply's last byte arrived
+  const char* source = "";        // the device path or address
+  std::uint64_t error_count = 0;  // errors (timeouts, bad frames, error codes) so far on this device
 };
 
 class DeviceBase {
@@ -54,7 +57,7 @@ class DeviceBase {
   void onOutOfRange(MonoNs t_ns, std::string what);
   void onDeviceError(int code, std::string name);  // counts an error
   void onProtocolError();                          // a timeout or a bad frame: counts, health follows staleness
-  SampleMeta meta(MonoNs t_ns) const { return SampleMeta{t_ns, source_, error_count_}; }
+  SampleMeta meta(MonoNs t_ns) const { return SampleMeta{t_ns, source_.c_str(), error_count_}; }
 
   enum class RequestStatus { kReply, kTimeout, kNotConnected };
   struct RequestOutcome {

@@ -40,7 +40,7 @@ class SerialInclinometer final : public Inclinometer {
   SerialInclinometer(std::unique_ptr<serial::ByteTransport> transport, InclinometerOptions options,
                      const Clock& clock = MonotonicClock::instance());
   Result<std::string> identify() override;
-  Result<InclinationSample> read() override;
+  Result<InclinometerSample> read() override;
 
  private:
   using PollReply = std::optional<Result<InclinometerReading>>;

@@ -21,13 +21,19 @@ struct StationIdentity {
   std::string firmware_version; // CSV_GetSWVersion "2.20.0"
 };
 
+// One sample type per kind, the same from the driver to the pipeline (docs/daemon.md "Timing"): the driver fills
+// the reading and `meta`, and sets t_ns to the reply's arrival; the daemon's timing model then moves t_ns to the
+// instant the reading was measured, with its 1σ, and (station) says whether the prism was locked.
 struct StationSample {
-  SampleMeta meta;
-  double hz_rad = 0;    // horizontal direction, clockwise from the instrument's zero
-  double v_rad = 0;     // zenith angle
+  MonoNs t_ns = 0;        // the instant the reading stands for (the driver: the reply's arrival)
+  double hz_rad = 0;      // horizontal direction, clockwise from the instrument's zero
+  double v_rad = 0;       // zenith angle
   double slope_distance_m = 0;
   bool distance_valid = false;
-  int return_code = 0;  // the RPC's own code (0, or an informational 1283/1284/1285/1288/1289)
+  bool locked = false;    // ATR lock on the prism (set by the tracking loop); an unlocked sample is not used
+  int return_code = 0;    // the RPC's own code (0, or an informational 1283/1284/1285/1288/1289)
+  double sigma_t_ns = 0;  // t_ns's 1σ (daemon/sample_timing.h)
+  SampleMeta meta;
 };
 
 enum class LockStatus { kLockedOut = 0, kLockedIn = 1, kPrediction = 2 };
@@ -59,19 +65,21 @@ class TotalStation : public DeviceBase {
   virtual bool lastErrorWasNoTarget() const = 0;
 };
 
-struct InclinationSample {
-  SampleMeta meta;
+struct InclinometerSample {
+  MonoNs t_ns = 0;     // the instant the reading stands for (the driver: the reply's arrival)
   double eta_rad = 0;  // η: inclination of the sensor's X axis against the horizontal (docs/math.md eq 4)
   double mu_rad = 0;   // μ: inclination of its Y axis
   double temperature_c = 0;
   bool has_temperature = false;
+  double sigma_t_ns = 0;  // t_ns's 1σ (daemon/sample_timing.h)
+  SampleMeta meta;
 };
 
 class Inclinometer : public DeviceBase {
  public:
   using DeviceBase::DeviceBase;
   virtual Result<std::string> identify() = 0;
-  virtual Result<InclinationSample> read() = 0;
+  virtual Result<InclinometerSample> read() = 0;
 };
 
 struct TableState {
