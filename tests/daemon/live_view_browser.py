@@ -150,8 +150,10 @@ def main():
         driver.save_screenshot(os.path.join(shots, "live-view.png"))
 
         # The inclinometer goes silent: its row red, with the reason in status's words, within 2 s.
-        if js("return document.getElementById('dev-inclinometer').className") != "good":
-            fail("the inclinometer is not shown good before the fault")
+        # Good before the fault: waited for, not sampled once (a loaded machine can let one sample age past
+        # max_sample_age for a moment, and the page then shows no_data until the next status).
+        wait_for("the inclinometer shown good before the fault",
+                 lambda: js("return document.getElementById('dev-inclinometer').className") == "good", 20)
         fd = os.open(control, os.O_WRONLY | os.O_NONBLOCK)
         os.write(fd, b"inclinometer-silent\n")
         os.close(fd)
