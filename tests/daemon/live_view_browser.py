@@ -164,10 +164,22 @@ def main():
             "getComputedStyle(r.querySelector('.state')).color] : null"), 10)
         shown_after = time.monotonic() - t_fault
         figures["inclinometer_red_after_s"] = round(shown_after, 3)
-        st = proto.request("status")["devices"]["inclinometer"]
+        # The row says what status says. Compared until they agree (bounded): the reason moves on while the
+        # device stays silent ("no sample for N ms", then the driver's own "no reply"), and the page and a status
+        # request taken a moment apart can straddle that step.
         words = lambda s: re.sub(r"\d+", "N", s)
-        if row[0] != st["state"] or words(row[1]) != words(st["reason"]):
-            fail("the page says %s: %r, status says %s: %r" % (row[0], row[1], st["state"], st["reason"]))
+        row_query = ("const r = document.getElementById('dev-inclinometer'); return r.className === 'bad' ? "
+                     "[r.dataset.state, r.querySelector('.reason').textContent] : null")
+        last = {}
+        def page_agrees():
+            shown = js(row_query)
+            st = proto.request("status")["devices"]["inclinometer"]
+            last["page"], last["status"] = shown, st
+            return shown is not None and shown[0] == st["state"] and words(shown[1]) == words(st["reason"])
+        try:
+            wait_for("the page's inclinometer row to say what status says", page_agrees, 10)
+        except SystemExit:
+            fail("the page says %r, status says %r" % (last.get("page"), last.get("status")))
         if row[2] != "rgb(198, 40, 40)":
             fail("the inclinometer's state is not drawn red: %s" % row[2])
         figures["inclinometer_reason"] = row[1]
