@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <random>
-#include <regex>
 #include <thread>
 
 #include "tsattitude/base/file.h"
@@ -76,15 +75,24 @@ std::string configIdentity(const std::string& path, const std::string& text) {
   return path + " (fnv1a64 " + fnv1a64Hex(text) + ")";
 }
 
+// The path of an older tsattitude-calibrate's identity line "PATH (hash DIGITS)" (std::hash), or "" when the line
+// is not one. By hand, not std::regex: GCC 12's -O1 (the sanitizer presets) warns inside libstdc++'s regex.
+static std::string legacyIdentityPath(const std::string& config) {
+  const std::string open = " (hash ";
+  const std::size_t at = config.rfind(open);
+  if (at == std::string::npos || config.size() < at + open.size() + 2 || config.back() != ')') return "";
+  const std::string digits = config.substr(at + open.size(), config.size() - 1 - at - open.size());
+  if (digits.find_first_not_of("0123456789") != std::string::npos) return "";
+  return config.substr(0, at);
+}
+
 Result<calib::Journal> openJournal(const std::string& path, const calib::JournalHeader& header, bool resume) {
   if (!resume) return calib::Journal::create(path, header);
   auto journal = calib::Journal::resume(path, header);
   if (journal) return journal;
   calib::JournalHeader found;
-  static const std::regex kLegacy(R"((.*) \(hash [0-9]+\))");
-  std::smatch m;
   const std::string wanted_path = header.config.substr(0, header.config.rfind(" (fnv1a64 "));
-  if (readJournal(path, &found).ok() && std::regex_match(found.config, m, kLegacy) && m[1] == wanted_path) {
+  if (readJournal(path, &found).ok() && legacyIdentityPath(found.config) == wanted_path) {
     return makeError(
         "journal " + path + ": its configuration line '" + found.config +
         "' was written by an older tsattitude-calibrate (a hash that is not reproducible, so it cannot be "
