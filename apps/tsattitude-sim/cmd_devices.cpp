@@ -336,7 +336,7 @@ class FaultCommands {
     } else if (c == "station-knock") {
       const double dn = nextNumber(in, 0), de = nextNumber(in, 0), dh = nextNumber(in, 0),
                    turn = nextNumber(in, 0);
-      station.knock(dn * 1e-3, de * 1e-3, dh * 1e-3, turn * kRadPerDeg / 3600);
+      station.knock(dn * 1e-3, de * 1e-3, dh * 1e-3, turn * kRadPerArcsec);
     } else if (c == "station-aim") {
       std::string prism;
       in >> prism;

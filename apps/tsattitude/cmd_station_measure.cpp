@@ -20,11 +20,10 @@
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/parse.h"
 #include "tsattitude/devices/geocom.h"
+#include "tsattitude/devices/registry.h"
 #include "tsattitude/formats/daemon_config.h"
 #include "tsattitude/formats/station.h"
 #include "tsattitude/model/resection.h"
-#include "tsattitude/serial/serial_port.h"
-#include "tsattitude/serial/tcp_client.h"
 
 namespace tsattitude::cli {
 // Named, not anonymous: the program is a unity build and its files share translation units.
@@ -42,17 +41,6 @@ struct StationMeasureOptions {
 int measureFail(const std::string& message) {
   std::cerr << "tsattitude station measure: " << message << "\n";
   return 1;
-}
-
-Result<std::unique_ptr<serial::ByteTransport>> openStationPort(const StationMeasureOptions& o) {
-  if (!o.port.empty() && o.port[0] != '/' && o.port.find(':') != std::string::npos) {
-    auto hp = serial::parseHostPort(o.port);
-    if (!hp) return hp.error();
-    return std::unique_ptr<serial::ByteTransport>(std::make_unique<serial::TcpClient>(hp->host, hp->port));
-  }
-  serial::SerialSettings s;
-  s.baud = o.baud;
-  return std::unique_ptr<serial::ByteTransport>(std::make_unique<serial::SerialPort>(o.port, s));
 }
 
 // One face at (hz, v) in the instrument's readings: position, ATR fine adjust, one distance, the reading.
@@ -142,7 +130,7 @@ int runStationMeasure(const StationMeasureOptions& o) {
       targets.push_back(r);
     }
   }
-  auto transport = openStationPort(o);
+  auto transport = devices::openLink(o.port, o.baud);
   if (!transport) return measureFail(transport.message());
   devices::GeoComOptions opt;
   opt.crc = o.crc;
