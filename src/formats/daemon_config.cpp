@@ -375,6 +375,51 @@ void portsSections(YamlReader& rd, const YAML::Node& root, DaemonConfig* c) {
   httpSection(rd, root, c);
 }
 
+void recordingSection(YamlReader& rd, const YAML::Node& root, const std::string& base_dir,
+                      std::optional<RecordingConfig>* out) {
+  const YAML::Node re = root["recording"];
+  if (!rd.section(re, "recording", {"path", "retention_days", "commit_interval_ms", "queue"})) return;
+  RecordingConfig r;
+  if (rd.require(re, "recording", "path")) rd.text(re, "recording", "path", &r.path);
+  if (!rd.failed() && r.path.empty()) rd.fail(re["path"], "recording.path", "empty (the database's path)");
+  r.path = resolve(base_dir, r.path);
+  rd.integer(re, "recording", "retention_days", &r.retention_days, 1, 36500);
+  rd.integer(re, "recording", "commit_interval_ms", &r.commit_interval_ms, 10, 1000);
+  rd.integer(re, "recording", "queue", &r.queue, 1024, 10'000'000);
+  *out = r;
+}
+
+void mqttSection(YamlReader& rd, const YAML::Node& root, std::optional<MqttConfig>* out) {
+  const YAML::Node mq = root["mqtt"];
+  if (!rd.section(mq, "mqtt", {"broker", "topic_prefix", "rate_hz", "qos", "keepalive_s", "client_id"})) return;
+  MqttConfig m;
+  std::string broker;
+  if (rd.require(mq, "mqtt", "broker")) rd.text(mq, "mqtt", "broker", &broker);
+  if (!rd.failed()) {
+    const auto colon = broker.rfind(':');
+    m.host = colon == std::string::npos ? broker : broker.substr(0, colon);
+    bool ok = !m.host.empty();
+    if (ok && colon != std::string::npos) {
+      const std::string port = broker.substr(colon + 1);
+      ok = !port.empty() && port.size() <= 5 && port.find_first_not_of("0123456789") == std::string::npos;
+      if (ok) m.port = std::stoi(port);
+      ok = ok && m.port >= 1 && m.port <= 65535;
+    }
+    if (!ok) rd.fail(mq["broker"], "mqtt.broker", "'" + broker + "' is not host:port (e.g. 127.0.0.1:1883)");
+  }
+  rd.text(mq, "mqtt", "topic_prefix", &m.topic_prefix);
+  if (!rd.failed() && (m.topic_prefix.find_first_of("#+") != std::string::npos ||
+                       (!m.topic_prefix.empty() && m.topic_prefix.back() == '/'))) {
+    rd.fail(mq["topic_prefix"], "mqtt.topic_prefix",
+            "'" + m.topic_prefix + "' holds a wildcard (# or +) or ends in '/'");
+  }
+  rd.number(mq, "mqtt", "rate_hz", &m.rate_hz, 0.01, 1000);
+  rd.integer(mq, "mqtt", "qos", &m.qos, 0, 2);
+  rd.integer(mq, "mqtt", "keepalive_s", &m.keepalive_s, 5, 3600);
+  rd.text(mq, "mqtt", "client_id", &m.client_id);
+  *out = m;
+}
+
 Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::string& source,
                                           const std::string& base_dir) {
   if (!root.IsMap()) return makeError(source + ": expected a YAML map (a tsattituded configuration)");
@@ -382,7 +427,7 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
   DaemonConfig c;
   c.path = source;
   rd.section(root, "", {"calibration", "source", "devices", "synthetic", "noise", "alignment", "station",
-                        "reference_check", "machine", "server", "gpsd", "http"});
+                        "reference_check", "machine", "server", "gpsd", "http", "recording", "mqtt"});
   rd.text(root, "", "calibration", &c.calibration);
   if (!rd.failed() && c.calibration.empty()) rd.fail(root, "calibration", "missing (the calibration file's path)");
   c.calibration = resolve(base_dir, c.calibration);
@@ -396,6 +441,8 @@ Result<DaemonConfig> daemonConfigFromYaml(const YAML::Node& root, const std::str
   referenceCheckSection(rd, root, base_dir, &c.reference_check);
   machineSection(rd, root, &c.machine);
   portsSections(rd, root, &c);
+  recordingSection(rd, root, base_dir, &c.recording);
+  mqttSection(rd, root, &c.mqtt);
   return finish(rd, c);
 }
 

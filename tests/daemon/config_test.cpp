@@ -71,12 +71,50 @@ TEST(DaemonConfigTest, ErrorsNameFileLineAndField) {
        "d.yaml:3:29: http.port: the same as server.port (7400)"},
       {"calibration: c.yaml\nsource: synthetic\ngpsd: {enabled: true}\nhttp: {enabled: true, port: 7401}\n",
        "d.yaml:4:29: http.port: the same as gpsd.port (7401)"},
+      {"calibration: c.yaml\nsource: synthetic\nrecording: {retention_days: 9}\n", "d.yaml:3:12: recording.path: missing"},
+      {"calibration: c.yaml\nsource: synthetic\nrecording: {path: r.sqlite, retention_days: 0}\n",
+       "d.yaml:3:44: recording.retention_days: must be within [1, 36500]"},
+      {"calibration: c.yaml\nsource: synthetic\nrecording: {path: r.sqlite, commit_interval_ms: 5000}\n",
+       "recording.commit_interval_ms: must be within [10, 1000]"},
+      {"calibration: c.yaml\nsource: synthetic\nmqtt: {topic_prefix: a}\n", "mqtt.broker: missing"},
+      {"calibration: c.yaml\nsource: synthetic\nmqtt: {broker: \"host:99999\"}\n",
+       "d.yaml:3:15: mqtt.broker: 'host:99999' is not host:port"},
+      {"calibration: c.yaml\nsource: synthetic\nmqtt: {broker: \":1883\"}\n", "mqtt.broker: ':1883' is not host:port"},
+      {"calibration: c.yaml\nsource: synthetic\nmqtt: {broker: h, topic_prefix: \"site/#\"}\n",
+       "mqtt.topic_prefix: 'site/#' holds a wildcard"},
+      {"calibration: c.yaml\nsource: synthetic\nmqtt: {broker: h, qos: 3}\n", "mqtt.qos: must be within [0, 2]"},
   };
   for (const BadCase& b : cases) {
     auto c = parseDaemonConfig(b.text, "d.yaml", ".");
     ASSERT_FALSE(c.ok()) << b.text;
     EXPECT_NE(c.message().find(b.expect), std::string::npos) << "got: " << c.message();
   }
+}
+
+TEST(DaemonConfigTest, RecordingAndMqttBlocks) {
+  auto none = parseDaemonConfig("calibration: c.yaml\nsource: synthetic\n", "d.yaml", "/etc/tsattitude");
+  ASSERT_TRUE(none.ok()) << none.message();
+  EXPECT_FALSE(none->recording);  // both are off unless configured
+  EXPECT_FALSE(none->mqtt);
+  auto c = parseDaemonConfig(
+      "calibration: c.yaml\nsource: synthetic\nrecording: {path: rec/t.sqlite, retention_days: 7}\n"
+      "mqtt: {broker: \"10.0.0.5:1884\", topic_prefix: site/tbm1, rate_hz: 5, qos: 1}\n",
+      "d.yaml", "/etc/tsattitude");
+  ASSERT_TRUE(c.ok()) << c.message();
+  ASSERT_TRUE(c->recording);
+  EXPECT_EQ(c->recording->path, "/etc/tsattitude/rec/t.sqlite");  // relative to the configuration's folder
+  EXPECT_EQ(c->recording->retention_days, 7);
+  EXPECT_EQ(c->recording->commit_interval_ms, 500);
+  ASSERT_TRUE(c->mqtt);
+  EXPECT_EQ(c->mqtt->host, "10.0.0.5");
+  EXPECT_EQ(c->mqtt->port, 1884);
+  EXPECT_EQ(c->mqtt->topic_prefix, "site/tbm1");
+  EXPECT_EQ(c->mqtt->rate_hz, 5);
+  EXPECT_EQ(c->mqtt->qos, 1);
+  auto d = parseDaemonConfig("calibration: c.yaml\nsource: synthetic\nmqtt: {broker: localhost}\n", "d.yaml", ".");
+  ASSERT_TRUE(d.ok()) << d.message();
+  EXPECT_EQ(d->mqtt->host, "localhost");
+  EXPECT_EQ(d->mqtt->port, 1883);  // MQTT's own port when none is given
 }
 
 }  // namespace

@@ -150,6 +150,25 @@ struct HttpConfig {
   int port = 7402;                 // 0: any free port (tests)
 };
 
+// recording: (docs/daemon.md "Recording"): every pose as served and the inputs it was made from, in SQLite.
+struct RecordingConfig {
+  std::string path;               // the database, resolved against the configuration's folder
+  int retention_days = 90;        // whole UTC days older than this are removed, 1..36500
+  int commit_interval_ms = 500;   // a transaction at least this often (what a power cut may lose), 10..1000
+  int queue = 65536;              // rows waiting for the writer thread; beyond it rows are counted lost, 1024..10^7
+};
+
+// mqtt: (docs/daemon.md "Publishing to MQTT"): poses at a rate, device health retained, a last will.
+struct MqttConfig {
+  std::string host;               // broker: "host:port" (the port 1883 when left out)
+  int port = 1883;
+  std::string topic_prefix;       // empty: "tsattitude/<the calibration's sensor serial>"
+  double rate_hz = 10;            // poses at most this often, 0.01..1000
+  int qos = 0;                    // 0, 1 or 2
+  int keepalive_s = 10;           // the broker's keep-alive (and how soon a dead link is noticed), 5..3600
+  std::string client_id;          // empty: "tsattituded-<serial>-<pid>"
+};
+
 struct DaemonConfig {
   std::string path;  // the file it was read from
   std::string calibration;
@@ -167,6 +186,8 @@ struct DaemonConfig {
   ServerConfig server;
   GpsdConfig gpsd;
   HttpConfig http;
+  std::optional<RecordingConfig> recording;
+  std::optional<MqttConfig> mqtt;
 };
 
 Result<DaemonConfig> parseDaemonConfig(const std::string& text, const std::string& source_name,
