@@ -34,6 +34,8 @@ find_package(GTest REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
+# The daemon's recording (src/daemon/recording.cpp, recorder.cpp) and its tests: Debian's libsqlite3.
+find_package(SQLite3 REQUIRED)
 
 enable_testing()
 include(GoogleTest)

@@ -112,6 +112,15 @@ station:
 #   mounting_ypr_deg: [0.0, 0.0, 0.0]      # machine_from_body as eq-10 yaw, pitch, roll
 #   lever_arm_in_body_m: [0.0, 0.0, 0.0]   # from the prism centre to the machine point, body axes
 
+# Optional: record every pose as served and every input it was made from (docs/daemon.md "Recording, replay and
+# export"; the schema in docs/formats.md), for `tsattitude export` (the poses of a period) and `tsattitude
+# replay` (the same inputs with another calibration or set-up). Relative paths are from this file's folder.
+# recording:
+#   path: /var/lib/tsattitude/tsattitude.sqlite
+#   retention_days: 90       # whole UTC days older than this are removed
+#   commit_interval_ms: 500  # a transaction at least this often: what a power cut may lose
+#   queue: 65536             # rows waiting for the writer; beyond it rows are counted lost, never waited for
+
 server:
   bind: 127.0.0.1
   port: 7400

@@ -4,12 +4,12 @@ pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET libmicrohttpd)
 # The camera image's PNG encoding (live_image.cpp only; the headers stay out of the daemon's public ones).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 tsattitude_add_library(daemon
-  SOURCES alignment.cpp daemon.cpp device_inputs.cpp event_loop.cpp frame_queue.cpp http_server.cpp input_source.cpp live_image.cpp
+  SOURCES alignment.cpp daemon.cpp daemon_model.cpp device_inputs.cpp event_loop.cpp frame_queue.cpp http_server.cpp input_source.cpp live_image.cpp
           live_view.cpp pipeline.cpp pose_json.cpp requests.cpp sample_timing.cpp synthetic.cpp synthetic_inputs.cpp
-          tcp_server.cpp
+          tcp_server.cpp recording.cpp recorder.cpp replay.cpp
   DEPS tsattitude::base tsattitude::model tsattitude::formats tsattitude::devices tsattitude::camera tsattitude::spot
        nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE_DEPS PkgConfig::SYSTEMD PkgConfig::MICROHTTPD ${OpenCV_LIBS})
+  PRIVATE_DEPS PkgConfig::SYSTEMD PkgConfig::MICROHTTPD ${OpenCV_LIBS} SQLite::SQLite3)
 target_include_directories(tsattitude_daemon SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(tsattitude_daemon PRIVATE TSATTITUDE_VERSION="${PROJECT_VERSION}")
 

@@ -23,6 +23,7 @@
 #include "tsattitude/base/file.h"
 #include "tsattitude/base/hash.h"
 #include "tsattitude/base/log.h"
+#include "tsattitude/daemon/daemon_model.h"
 #include "tsattitude/daemon/event_loop.h"
 #include "tsattitude/daemon/input_source.h"
 #include "tsattitude/daemon/frame_queue.h"
@@ -30,6 +31,7 @@
 #include "tsattitude/daemon/live_view.h"
 #include "tsattitude/daemon/pipeline.h"
 #include "tsattitude/daemon/pose_json.h"
+#include "tsattitude/daemon/recorder.h"
 #include "tsattitude/daemon/requests.h"
 #include "tsattitude/daemon/tcp_server.h"
 #include "tsattitude/formats/calibration.h"
@@ -54,42 +56,11 @@ constexpr size_t kLatencyWindow = 1024;
 constexpr MonoNs kPoseOutdatedNs = 1'000'000'000;
 
 
-formats::InstrumentNoise instrumentNoise(const formats::NoiseConfig& n) {
-  formats::InstrumentNoise i;
-  i.spot_sigma_px = n.spot_sigma_px;
-  i.station_sigma_rad = n.station_angle_sigma_arcsec * kRadPerDeg / 3600;
-  i.inclinometer_sigma_rad = n.inclinometer_sigma_deg * kRadPerDeg;
-  i.inclinometer_range_rad = n.inclinometer_range_deg * kRadPerDeg;
-  return i;
-}
-
 // Invalid UTF-8 from a client (echoed in an error) is replaced, never thrown.
 std::string line(const nlohmann::json& j) {
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 std::string errorLine(const std::string& message) { return line({{"type", "error"}, {"error", message}}); }
-
-struct LoadedCalibration {
-  formats::Calibration calibration;
-  std::string id;
-  std::int64_t loaded_utc_ns = 0;
-  model::SensorModel model;
-  Eigen::Vector3d predicted_sigma_deg = Eigen::Vector3d::Zero();
-};
-
-Result<LoadedCalibration> loadCalibration(const std::string& path, const formats::NoiseConfig& noise) {
-  auto text = readFile(path);
-  if (!text) return makeError("calibration: " + text.message());
-  auto c = formats::parseCalibration(*text, path);
-  if (!c) return makeError("calibration: " + c.message());
-  LoadedCalibration l;
-  l.calibration = std::move(*c);
-  l.id = "fnv1a64:" + fnv1a64Hex(*text);
-  l.loaded_utc_ns = wallNowNs();
-  l.model = formats::sensorModel(l.calibration, instrumentNoise(noise));
-  if (l.calibration.predicted_attitude_sigma_deg) l.predicted_sigma_deg = *l.calibration.predicted_attitude_sigma_deg;
-  return l;
-}
 
 // A device as the status shows it: its source's report (health decided there) and what reached the pipeline.
 struct DeviceRecord {
@@ -144,10 +115,14 @@ struct Daemon::Impl {
   InputKind kind = InputKind::kDevices;  // the configuration's `source`, parsed once
   std::unique_ptr<LiveImage> live_image;  // before inputs: the camera thread offers it frames until it ends
   std::unique_ptr<InputSource> inputs;
+  std::unique_ptr<Recorder> recorder;  // null when recording: is off, or could not open (recording_error says why)
+  std::string recording_error;
   int exit_code = 0;
 
   Status init();
   void makePipeline();
+  void startRecording();
+  nlohmann::json recordingJson() const;
   Status startProtocolServer();
   Status startGpsd(nlohmann::json& ports);
   Status startLiveView(nlohmann::json& ports);
@@ -204,6 +179,7 @@ int Daemon::run() {
     g_inputs_left_behind = d.inputs.release();
     g_image_left_behind = d.live_image.release();
   }
+  if (d.recorder) d.recorder->stop();  // what waits is written before the process ends
   log::notice(kLog, "stopped");
   return d.exit_code;
 }
@@ -214,7 +190,7 @@ Status Daemon::Impl::init() {
   auto parsed_kind = parseInputKind(config.source);
   if (!parsed_kind) return parsed_kind.error();
   kind = *parsed_kind;
-  auto loaded = loadCalibration(config.calibration, config.noise);
+  auto loaded = loadCalibration(config.calibration, instrumentNoise(config.noise));
   if (!loaded) return makeError(loaded.message());
   cal = std::move(*loaded);
   log::notice(kLog, "calibration " + config.calibration + " (" + cal.id + ", created " + cal.calibration.created + ")");
@@ -222,6 +198,7 @@ Status Daemon::Impl::init() {
 
   Status s = loop.init({SIGTERM, SIGINT, SIGHUP}, [this](int signo) { onSignal(signo); });
   if (!s) return s;
+  startRecording();  // its writer thread after the signals are blocked (it blocks them itself too)
   std::signal(SIGPIPE, SIG_IGN);
   s = loop.addFd(queue->fd(), EPOLLIN, [this](std::uint32_t) { onFrames(); });
   if (!s) return s;
@@ -239,23 +216,31 @@ Status Daemon::Impl::init() {
 }
 
 void Daemon::Impl::makePipeline() {
-  PipelineSettings ps;
-  ps.max_sample_age_ns = static_cast<MonoNs>(config.max_sample_age_ms * 1e6);
-  ps.station_nenh_m = Eigen::Vector3d(config.station.north_m, config.station.east_m, config.station.height_m);
-  ps.instrument_height_m = config.station.instrument_height_m;
-  ps.hz_zero_azimuth_rad = config.station.hz_zero_azimuth_deg * kRadPerDeg;
-  ps.station_angle_sigma_rad = config.noise.station_angle_sigma_arcsec * kRadPerDeg / 3600;
-  ps.distance_sigma_m = config.noise.distance_sigma_mm * 1e-3;
-  ps.distance_sigma_ppm = config.noise.distance_sigma_ppm;
-  ps.inclinometer_sigma_rad = config.noise.inclinometer_sigma_deg * kRadPerDeg;
-  if (config.machine) {
-    const Eigen::Vector3d m = config.machine->mounting_ypr_deg * kRadPerDeg;
-    ps.machine_from_body = model::tableFromBase(m[0], m[1], m[2]);
-    ps.lever_arm_in_body_m = config.machine->lever_arm_in_body_m;
-  }
-  ps.history = static_cast<size_t>(config.server.history);
-  pipeline.emplace(ps, cal.model, cal.predicted_sigma_deg);
+  pipeline.emplace(pipelineSettings(config), cal.model, cal.predicted_sigma_deg);
   queue.emplace(config.frame_queue);
+}
+
+// A recording that cannot open (a full disk, a folder not there) is a status, not a reason to stop guiding: the
+// daemon serves without it and says why.
+void Daemon::Impl::startRecording() {
+  if (!config.recording) return;
+  RecorderSession session{TSATTITUDE_VERSION, config.path, config.source, pipelineSettings(config),
+                          instrumentNoise(config.noise)};
+  auto opened = Recorder::open(*config.recording, session);
+  if (!opened) {
+    recording_error = opened.message();
+    log::error(kLog, "recording off: " + recording_error);
+    return;
+  }
+  recorder = std::move(*opened);
+  recorder->useCalibration(cal);
+  recorder->useStation(config.station);
+}
+
+nlohmann::json Daemon::Impl::recordingJson() const {
+  if (recorder) return recorder->status();
+  if (!config.recording) return nullptr;
+  return {{"path", config.recording->path}, {"state", "error"}, {"reason", recording_error}};
 }
 
 namespace {
@@ -341,11 +326,13 @@ Status Daemon::Impl::startInputs() {
     inputs->drain(
         [this](const InclinometerSample& i) {
           pipeline->addInclinometer(i);
+          if (recorder) recorder->inclinometer(i);
           inclinometer.last_sample_ns = i.t_ns;
           ++inclinometer.samples;
         },
         [this](const StationSample& t) {
           pipeline->addStation(t);
+          if (recorder) recorder->station(t);
           station.last_sample_ns = t.t_ns;
           ++station.samples;
         });
@@ -385,7 +372,7 @@ void Daemon::Impl::onSignal(int signo) {
 }
 
 void Daemon::Impl::reloadCalibration() {
-  auto loaded = loadCalibration(config.calibration, config.noise);
+  auto loaded = loadCalibration(config.calibration, instrumentNoise(config.noise));
   if (!loaded) {
     log::error(kLog, "calibration reload failed, keeping the model " + cal.id + ": " + loaded.message());
     last_reload = {{"ok", false}, {"utc", isoUtc(wallNowNs(), 3)}, {"message", loaded.message()}};
@@ -393,6 +380,7 @@ void Daemon::Impl::reloadCalibration() {
   }
   cal = std::move(*loaded);
   pipeline->setModel(cal.model, cal.predicted_sigma_deg);  // between two frames: every pose uses one model
+  if (recorder) recorder->useCalibration(cal);
   log::notice(kLog, "calibration reloaded: " + cal.id + " (created " + cal.calibration.created + ")");
   last_reload = {{"ok", true}, {"utc", isoUtc(wallNowNs(), 3)}, {"message", "reloaded"}};
 }
@@ -412,6 +400,7 @@ void Daemon::Impl::reloadStation() {
   pipeline->setStation(Eigen::Vector3d(st.north_m, st.east_m, st.height_m), st.instrument_height_m,
                        st.hz_zero_azimuth_deg * kRadPerDeg);
   if (StationControl* sc = stationControl()) sc->setStation(st);
+  if (recorder) recorder->useStation(st);
   char b[200];
   std::snprintf(b, sizeof b, "station set-up loaded: N %.4f E %.4f H %.4f m, Hz 0 at %.6f deg%s%s", st.north_m,
                 st.east_m, st.height_m, st.hz_zero_azimuth_deg, st.file.empty() ? "" : " from ", st.file.c_str());
@@ -522,6 +511,7 @@ void Daemon::Impl::processFrame(const SpotSample& s) {
       pipeline->setStationState(sc->checking(), sc->moved(), config.reference_check->invalidate);
     }
     const Pose& p = pipeline->process(s, utc);
+    if (recorder) recorder->pose(s, {pipeline->checking(), pipeline->moved(), pipeline->movedInvalidates()}, p);
     if (p.valid) ++valid_poses;
     publish(p);
     latencies[latency_count++ % kLatencyWindow] = monotonicNowNs() - s.delivered_ns;
@@ -529,7 +519,7 @@ void Daemon::Impl::processFrame(const SpotSample& s) {
 }
 
 void Daemon::Impl::publish(const Pose& pose) {
-  latest_pose_line = line({{"type", "pose"}, {"pose", poseToJson(pose)}});
+  latest_pose_line = poseLine(pose);
   const MonoNs now = monotonicNowNs();
   for (auto& [id, sub] : subscribers) {
     if (!sub.active || now - sub.last_sent_ns < sub.min_interval_ns) continue;
@@ -742,6 +732,7 @@ nlohmann::json Daemon::Impl::status() const {
             {"gpsd", gpsd ? nlohmann::json(gpsd->clientCount()) : nlohmann::json(nullptr)},
             {"http", live_view ? live_view->clientsJson() : nlohmann::json(nullptr)}}},
           {"station", stationJson()},
+          {"recording", recordingJson()},
           {"calibration",
            {{"path", config.calibration},
             {"id", cal.id},

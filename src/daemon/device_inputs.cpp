@@ -538,6 +538,11 @@ SpotSample DeviceInputs::spotSample(const camera::Frame& frame, const spot::Spot
   s.t_ns = at.t_ns;
   s.sigma_t_ns = at.sigma_ns;
   s.valid = r.valid();
+  s.peak_dn = r.peak;
+  s.snr = r.snr;
+  s.area_px = r.area_px;
+  s.saturated_px = r.saturated_px;
+  s.spot_flags = r.flags;
   if (s.valid) {
     s.u_px = r.u_px;
     s.v_px = r.v_px;

@@ -1,5 +1,6 @@
 #include "tsattitude/daemon/pose_json.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -68,6 +69,117 @@ nlohmann::json poseToJson(const Pose& p) {
     if (value.is_number_float() && !std::isfinite(value.get<double>())) value = nullptr;
   }
   return j;
+}
+
+std::string poseLine(const Pose& pose) {
+  const nlohmann::json j{{"type", "pose"}, {"pose", poseToJson(pose)}};
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
+std::optional<std::int64_t> parseIsoUtc(const std::string& s) {
+  int y = 0, mo = 0, d = 0, h = 0, mi = 0, sec = 0, n = 0;
+  std::tm tm{};
+  std::int64_t frac_ns = 0;
+  if (std::sscanf(s.c_str(), "%4d-%2d-%2d%n", &y, &mo, &d, &n) == 3 && static_cast<size_t>(n) == s.size()) {
+    // a date alone: its midnight
+  } else if (std::sscanf(s.c_str(), "%4d-%2d-%2dT%2d:%2d:%2d%n", &y, &mo, &d, &h, &mi, &sec, &n) == 6) {
+    size_t i = static_cast<size_t>(n);
+    if (i < s.size() && s[i] == '.') {
+      std::int64_t scale = 100'000'000;
+      for (++i; i < s.size() && s[i] >= '0' && s[i] <= '9'; ++i, scale /= 10) frac_ns += (s[i] - '0') * scale;
+    }
+    if (i + 1 != s.size() || s[i] != 'Z') return std::nullopt;
+  } else {
+    return std::nullopt;
+  }
+  if (mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 || mi > 59 || sec > 60) return std::nullopt;
+  tm.tm_year = y - 1900;
+  tm.tm_mon = mo - 1;
+  tm.tm_mday = d;
+  tm.tm_hour = h;
+  tm.tm_min = mi;
+  tm.tm_sec = sec;
+  return static_cast<std::int64_t>(timegm(&tm)) * 1'000'000'000 + frac_ns;
+}
+
+namespace {
+
+void csvNumber(std::string& out, double v) {
+  out += ',';
+  if (!std::isfinite(v)) return;
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+void csvInteger(std::string& out, long long v) {
+  out += ',';
+  out += std::to_string(v);
+}
+void csvText(std::string& out, const std::string& t) {
+  out += ",\"";
+  for (char c : t) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  out += '"';
+}
+void csvFrame(std::string& out, const FrameAttitude& f, bool present) {
+  for (const Eigen::Vector3d* v : {&f.position_nenh_m, &f.position_sigma_m, &f.ypr_deg, &f.ypr_sigma_deg}) {
+    for (int k = 0; k < 3; ++k) {
+      if (present) {
+        csvNumber(out, (*v)[k]);
+      } else {
+        out += ',';
+      }
+    }
+  }
+}
+const char* const kFrameColumns =
+    "north_m,east_m,height_m,sigma_north_m,sigma_east_m,sigma_height_m,yaw_deg,pitch_deg,roll_deg,"
+    "sigma_yaw_deg,sigma_pitch_deg,sigma_roll_deg";
+
+}  // namespace
+
+std::string poseCsvHeader() {
+  std::string machine;
+  const std::string cols = kFrameColumns;
+  for (size_t a = 0; a <= cols.size();) {
+    const size_t b = std::min(cols.find(',', a), cols.size());
+    machine += ",machine_" + cols.substr(a, b - a);
+    a = b + 1;
+  }
+  return std::string("seq,frame_seq,utc,mono_ns,valid,stale,flags,reason,") + kFrameColumns + machine +
+         ",u_px,v_px,spot_valid,eta_rad,mu_rad,hz_rad,v_rad,slope_distance_m,inclinometer_age_ms,"
+         "total_station_age_ms\n";
+}
+
+std::string poseCsvRow(const Pose& p) {
+  std::string out = std::to_string(p.seq);
+  csvInteger(out, static_cast<long long>(p.frame_seq));
+  out += ',' + isoUtc(p.utc_ns, 6);
+  csvInteger(out, p.t_ns);
+  out += p.valid ? ",true" : ",false";
+  out += p.stale ? ",true" : ",false";
+  std::string flags;
+  for (PoseFlag f : kAllFlags) {
+    if (p.flags & f) flags += std::string(flags.empty() ? "" : "|") + flagName(f);
+  }
+  out += ',' + flags;
+  csvText(out, p.valid ? "" : p.reason);
+  csvFrame(out, p.body, p.valid);
+  csvFrame(out, p.machine, p.valid && p.has_machine);
+  csvNumber(out, p.u_px);
+  csvNumber(out, p.v_px);
+  out += p.spot_valid ? ",true" : ",false";
+  for (double v : {p.eta_rad, p.mu_rad, p.hz_rad, p.v_rad, p.slope_distance_m}) csvNumber(out, v);
+  for (MonoNs age : {p.inclinometer_age_ns, p.station_age_ns}) {
+    if (age < 0) {
+      out += ',';
+    } else {
+      csvNumber(out, static_cast<double>(age) * 1e-6);
+    }
+  }
+  return out + "\n";
 }
 
 namespace {

@@ -2,6 +2,15 @@ tsattitude_add_test(daemon_test
   SOURCES alignment_test.cpp config_test.cpp event_loop_test.cpp gpsd_reports_test.cpp input_source_test.cpp
           pipeline_test.cpp sample_timing_test.cpp
   DEPS tsattitude::daemon tsattitude::formats THREADED)
+# The recording in one process: writer, reader, replay, retention, a file that cannot grow (docs/daemon.md).
+tsattitude_add_test(daemon_recording_test SOURCES recording_test.cpp
+  DEPS tsattitude::daemon tsattitude::formats SQLite::SQLite3 nlohmann_json::nlohmann_json TIMEOUT 120 THREADED)
+# The recording through the programs: the demo's recording replayed and exported, kill -9, a full tmpfs, a path
+# that cannot open. The demo's virtual sensor holds the GigE loopback lock.
+tsattitude_add_test(daemon_recording_e2e_test SOURCES recording_e2e_test.cpp
+  DEPS tsattitude::base tsattitude::model tsattitude::formats SQLite::SQLite3 nlohmann_json::nlohmann_json
+  TIMEOUT 300 LABELS daemon RESOURCE_LOCK gige_loopback)
+add_dependencies(daemon_recording_e2e_test tsattituded tsattitude-sim tsattitude)
 # tsattituded as a process on loopback: the protocol, limits, truth, gpsd clients, signals.
 tsattitude_add_test(daemon_process_test SOURCES daemon_process_test.cpp
   DEPS tsattitude::daemon tsattitude::formats nlohmann_json::nlohmann_json TIMEOUT 120 THREADED)

@@ -25,6 +25,11 @@ struct SpotSample {
   bool valid = false;
   const char* reason = "";  // why not valid; a string with static lifetime
   double sigma_t_ns = 0;    // t_ns's 1σ (sample_timing.h)
+  // The spot finder's quality (spot::SpotResult; zero from the synthetic sensor): the brightest pixel, the peak's
+  // signal to noise, the spot's pixels and saturated pixels, and its SpotFlag bits.
+  double peak_dn = 0, snr = 0;
+  int area_px = 0, saturated_px = 0;
+  std::uint32_t spot_flags = 0;
 };
 
 // The instruments' samples are the device layer's own (devices/interfaces.h), the same type from the driver to

@@ -100,6 +100,12 @@ class Pipeline {
     moved_invalidates_ = moved_invalidates;
   }
 
+  bool checking() const { return checking_; }
+  bool moved() const { return moved_; }
+  bool movedInvalidates() const { return moved_invalidates_; }
+  // The next pose's sequence number (a replay gives each pose the number it was served with).
+  void setNextSeq(std::uint64_t seq) { next_seq_ = seq; }
+
   void addInclinometer(const InclinometerSample& s) {
     inclinometer_.push(s);
     inclinometer_sigma_t_ns_ = s.sigma_t_ns;

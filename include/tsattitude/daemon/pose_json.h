@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "tsattitude/daemon/pipeline.h"
@@ -14,7 +15,17 @@ namespace tsattitude::daemon {
 // ISO 8601 UTC with `digits` fractional digits (3 for gpsd, 6 for the protocol): "2026-12-14T22:40:00.123456Z".
 std::string isoUtc(std::int64_t utc_ns, int digits);
 
+// The reverse: "YYYY-MM-DDTHH:MM:SS[.fraction]Z" or a date "YYYY-MM-DD" (its midnight), UTC; nullopt otherwise.
+std::optional<std::int64_t> parseIsoUtc(const std::string& text);
+
 nlohmann::json poseToJson(const Pose& pose);
+// The protocol's pose line, as `pose` replies and subscriptions send it: {"type":"pose","pose":{…}} and "\n".
+std::string poseLine(const Pose& pose);
+
+// A pose as one CSV row (docs/formats.md "Poses as CSV"): the header line, and a row; numbers in shortest
+// round-trip form, empty where there is no value (a machine frame not configured, an invalid pose's body).
+std::string poseCsvHeader();
+std::string poseCsvRow(const Pose& pose);
 
 // The gpsd reports, each one line with CR LF, built through the JSON library (a device name with quotes or
 // control characters stays valid JSON). ATT for a valid pose (device names the sensor); VERSION; DEVICES with
