@@ -11,4 +11,6 @@ if(NOT LINTIAN OR NOT SYSTEMD_ANALYZE)
 endif()
 add_test(NAME package_test
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${PROJECT_VERSION})
-set_tests_properties(package_test PROPERTIES LABELS package TIMEOUT 120)
+# lintian alone takes 40–110 s on 2 loaded cores (the sensor package now carries tsattitude with the daemon's
+# library for replay and export); 300 s keeps a busy CI machine from timing it out.
+set_tests_properties(package_test PROPERTIES LABELS package TIMEOUT 300)
