@@ -118,7 +118,7 @@ station:
 # recording:
 #   path: /var/lib/tsattitude/tsattitude.sqlite
 #   retention_days: 90       # whole UTC days older than this are removed
-#   commit_interval_ms: 500  # a transaction at least this often: what a power cut may lose
+#   commit_interval_ms: 250  # a transaction at least this often: what a power cut may lose
 #   queue: 65536             # rows waiting for the writer; beyond it rows are counted lost, never waited for
 
 server:

@@ -104,7 +104,7 @@ TEST(DaemonConfigTest, RecordingAndMqttBlocks) {
   ASSERT_TRUE(c->recording);
   EXPECT_EQ(c->recording->path, "/etc/tsattitude/rec/t.sqlite");  // relative to the configuration's folder
   EXPECT_EQ(c->recording->retention_days, 7);
-  EXPECT_EQ(c->recording->commit_interval_ms, 500);
+  EXPECT_EQ(c->recording->commit_interval_ms, 250);
   ASSERT_TRUE(c->mqtt);
   EXPECT_EQ(c->mqtt->host, "10.0.0.5");
   EXPECT_EQ(c->mqtt->port, 1884);

@@ -248,14 +248,23 @@ TEST(RecordingProcess, KillNineLosesAtMostTheLastSecond) {
   const std::string dir = tempDir(), db = dir + "/rec.sqlite";
   DaemonProcess d(dir, syntheticConfig(kCalibration, "alignment: {frame_queue: 64}\nrecording: {path: " + db + "}\n"));
   ASSERT_GT(d.port(), 0) << d.log();
-  ASSERT_TRUE(waitFor([&] { return recordingStatus(d.port())["commits"].get<std::uint64_t>() >= 6; }, 60)) << d.log();
+  // The kill at the worst moment: just before the next commit (250 ms apart by default), when the most is not yet
+  // on the disk. Seen here (20 ms polls) within 20 ms after the sixth commit; 220 ms later the seventh is due.
+  std::uint64_t commits = 0;
+  ASSERT_TRUE(waitFor([&] { return (commits = recordingStatus(d.port())["commits"].get<std::uint64_t>()) >= 6; }, 60))
+      << d.log();
+  const std::uint64_t seen = commits;
+  std::this_thread::sleep_for(std::chrono::milliseconds(220));  // the scenario's instant, not a wait for a state
   LineClient c(d.port());
   auto p = c.request("pose");
   ASSERT_TRUE(p && (*p)["pose"].is_object());
   const std::uint64_t seq = (*p)["pose"]["seq"].get<std::uint64_t>();
   const std::int64_t utc = parseIsoUtc((*p)["pose"]["utc"].get<std::string>());
+  const std::uint64_t before_kill = recordingStatus(d.port())["commits"].get<std::uint64_t>();
   ::kill(d.pid(), SIGKILL);
   ASSERT_TRUE(waitFor([&] { return d.exited(); }));
+  std::printf("kill -9: %llu commits when seen, %llu at the kill\n", static_cast<unsigned long long>(seen),
+              static_cast<unsigned long long>(before_kill));
 
   EXPECT_EQ(sqliteText(db, "PRAGMA integrity_check"), "ok");
   const std::uint64_t last_seq = std::stoull(sqliteText(db, "SELECT max(seq) FROM poses"));

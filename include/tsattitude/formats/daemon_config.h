@@ -154,7 +154,7 @@ struct HttpConfig {
 struct RecordingConfig {
   std::string path;               // the database, resolved against the configuration's folder
   int retention_days = 90;        // whole UTC days older than this are removed, 1..36500
-  int commit_interval_ms = 500;   // a transaction at least this often (what a power cut may lose), 10..1000
+  int commit_interval_ms = 250;   // a transaction at least this often (what a power cut may lose), 10..1000
   int queue = 65536;              // rows waiting for the writer thread; beyond it rows are counted lost, 1024..10^7
 };
 
