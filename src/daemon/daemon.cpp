@@ -28,6 +28,7 @@
 #include "tsattitude/daemon/frame_queue.h"
 #include "tsattitude/daemon/live_image.h"
 #include "tsattitude/daemon/live_view.h"
+#include "tsattitude/daemon/mqtt_publisher.h"
 #include "tsattitude/daemon/pipeline.h"
 #include "tsattitude/daemon/pose_json.h"
 #include "tsattitude/daemon/requests.h"
@@ -117,6 +118,7 @@ struct Daemon::Impl {
   std::optional<TcpServer> server;
   std::optional<TcpServer> gpsd;
   std::unique_ptr<LiveView> live_view;
+  std::unique_ptr<MqttPublisher> mqtt;  // config.mqtt set; libmosquitto's thread, fed from the loop
   std::string gpsd_device;
 
   struct Subscriber {
@@ -197,6 +199,7 @@ int Daemon::run() {
   sd_notify(0, ready.c_str());
   d.loop.run();
   sd_notify(0, "STOPPING=1");
+  if (d.mqtt) d.mqtt->stop();  // "offline", retained, before the devices' stop may take its time
   // A service stops within 2 s of SIGTERM whatever its instruments do: device threads still inside a driver after
   // kDeviceStopBudgetMs (a camera or station that no longer answers) are left behind, with their input source kept
   // for the rest of the process (a global, so that leak checkers see it reachable).
@@ -234,6 +237,11 @@ Status Daemon::Impl::init() {
     if (!s) return s;
   }
   if (s = startInputs(); !s) return s;
+  if (config.mqtt) {
+    // Never fails the start: a broker not there (or a name that does not resolve) is retried; status says why.
+    mqtt = std::make_unique<MqttPublisher>(*config.mqtt, cal.calibration.sensor_serial);
+    mqtt->start();
+  }
   startTimers();
   return {};
 }
@@ -536,6 +544,7 @@ void Daemon::Impl::publish(const Pose& pose) {
     sub.last_sent_ns = now;
     server->send(id, latest_pose_line);  // a client that does not read is dropped here, never waited for
   }
+  if (mqtt) mqtt->publishPose(pose, now);  // only queued for libmosquitto's thread, at most rate_hz
   if (gpsd && pose.valid) {
     const MonoNs interval = static_cast<MonoNs>(1e9 / config.gpsd.rate_hz);
     std::string att;
@@ -748,7 +757,8 @@ nlohmann::json Daemon::Impl::status() const {
             {"created", cal.calibration.created},
             {"sensor_serial", cal.calibration.sensor_serial},
             {"loaded_utc", isoUtc(cal.loaded_utc_ns, 3)},
-            {"last_reload", last_reload}}}};
+            {"last_reload", last_reload}}},
+          {"mqtt", mqtt ? mqtt->statusJson() : nlohmann::json(nullptr)}};
 }
 
 void Daemon::Impl::statusTick() {
@@ -757,6 +767,12 @@ void Daemon::Impl::statusTick() {
   if (rate_t_prev > 0) frame_rate_hz = static_cast<double>(frames - rate_frames_prev) / ((now - rate_t_prev) * 1e-9);
   rate_t_prev = now;
   rate_frames_prev = frames;
+  if (mqtt) {
+    mqtt->publishHealth({{"camera", deviceJson(camera, now)},
+                         {"inclinometer", deviceJson(inclinometer, now)},
+                         {"total_station", deviceJson(station, now)}},
+                        now);
+  }
   char buf[160];
   std::snprintf(buf, sizeof buf, "STATUS=%.1f frames/s, %llu poses (%llu valid), %zu clients", frame_rate_hz,
                 static_cast<unsigned long long>(frames), static_cast<unsigned long long>(valid_poses),
