@@ -61,3 +61,9 @@ add_dependencies(daemon_live_view_browser_test tsattituded tsattitude-sim)
 tsattitude_add_test(daemon_http_test SOURCES http_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
   TIMEOUT 180 THREADED)
 add_dependencies(daemon_http_test tsattituded)
+# Publishing to MQTT (docs/daemon.md "Publishing to MQTT"): a real Mosquitto broker started by the test on loopback
+# (Debian's mosquitto), read by the real mosquitto_sub; the broker restarted and the daemon killed under it.
+# THREADED: under ThreadSanitizer the daemon it runs is instrumented, libmosquitto's thread and the loop's alike.
+tsattitude_add_test(daemon_mqtt_test SOURCES mqtt_test.cpp DEPS tsattitude::base nlohmann_json::nlohmann_json
+  TIMEOUT 120 LABELS daemon THREADED)
+add_dependencies(daemon_mqtt_test tsattituded)
