@@ -133,3 +133,14 @@ http:
   enabled: false
   bind: 127.0.0.1
   port: 7402
+
+# Publishing to an MQTT broker (docs/daemon.md "Publishing to MQTT"): <prefix>/pose at rate_hz, <prefix>/health
+# and <prefix>/status ("online", last will "offline") retained. Off unless given; a broker that is not there is
+# retried every 10 s at most and never stops the daemon.
+# mqtt:
+#   broker: "127.0.0.1:1883"    # host:port (1883 when left out)
+#   topic_prefix: ""            # empty: tsattitude/<the calibration's sensor_serial>
+#   rate_hz: 10                 # poses per second, at most
+#   qos: 0                      # for poses; health and status are always qos 1
+#   keepalive_s: 10             # how soon a dead link is noticed (1.5 × this at most)
+#   client_id: ""               # empty: tsattituded-<serial>-<pid>

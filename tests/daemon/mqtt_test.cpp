@@ -249,10 +249,12 @@ TEST_F(MqttTest, PosesHealthRetainedBrokerRestartsAndLastWill) {
   ASSERT_NO_FATAL_FAILURE(startDaemon(mqttBlock(port_)));
   auto sub = subscribe(dir_, port_, {"-v", "-t", prefix_ + "/#"});
 
-  // Poses: JSON, seq increasing, at most rate_hz. Counted over ≥ 3 s of their exposure times: the daemon's gate
-  // lets one pose a period on average, one period of catch-up at most, so n - 1 ≤ span·rate + 2; and not far below
-  // (≥ half the rate: the synthetic source gives 100 frames/s, ten for every period, so only a loop stalled for
-  // most of the time would miss periods).
+  // Poses: JSON, seq increasing, at most rate_hz, over ≥ 5 s of their exposure times. The daemon's gate lets one
+  // pose a period on the loop's clock, with one period of catch-up at most: n - 1 ≤ (loop time)·rate + 1. The loop
+  // time between the first and the last pose exceeds their exposure span by the first pose's delay at most, which
+  // the daemon bounds: 64 frames queued and 64 waiting at 100 frames/s, 1.3 s. So n - 1 ≤ (span + 1.3 s)·rate + 1
+  // (64 for the nominal 50; 20 Hz would give 100, no limit 500). Not far below: ≥ half the rate (the source gives
+  // ten frames for every period; only a loop stalled for half the time would miss that many periods).
   std::vector<nlohmann::json> poses;
   bool health = false, online = false;
   ASSERT_TRUE(readUntil(
@@ -266,7 +268,7 @@ TEST_F(MqttTest, PosesHealthRetainedBrokerRestartsAndLastWill) {
         if (p.is_discarded()) return true;
         poses.push_back(p);
         const double span_s = (poses.back()["mono_ns"].get<double>() - poses.front()["mono_ns"].get<double>()) * 1e-9;
-        return health && online && poses.size() > 10 && span_s >= 3;
+        return health && online && poses.size() > 10 && span_s >= 5;
       },
       60))
       << poses.size() << " poses, health " << health << ", online " << online << "\n" << daemon_->log();
@@ -275,7 +277,7 @@ TEST_F(MqttTest, PosesHealthRetainedBrokerRestartsAndLastWill) {
   }
   const double span_s = (poses.back()["mono_ns"].get<double>() - poses.front()["mono_ns"].get<double>()) * 1e-9;
   const double n = static_cast<double>(poses.size() - 1);
-  EXPECT_LE(n, span_s * kRateHz + 2) << n << " poses in " << span_s << " s";
+  EXPECT_LE(n, (span_s + 1.3) * kRateHz + 1) << n << " poses in " << span_s << " s";
   EXPECT_GE(n, span_s * kRateHz / 2) << n << " poses in " << span_s << " s";
   EXPECT_TRUE(poses.back().contains("body"));
 
