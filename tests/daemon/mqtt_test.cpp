@@ -75,6 +75,7 @@ class Child {
     return waitFor([&] { return reapedChild(pid_, status_); }, timeout_s);
   }
   bool exited() { return reapedChild(pid_, status_); }
+  bool signal(int signo) { return pid_ > 0 && status_ < 0 && ::kill(pid_, signo) == 0; }
 
   std::optional<std::string> readLine(double timeout_s) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
@@ -119,6 +120,7 @@ class Broker {
     return waitFor([&] { return process_->exited() ? true : accepts(port_); }, 30) && !process_->exited();
   }
   bool stop(int signo) { return process_->kill(signo); }
+  bool signal(int signo) { return process_->signal(signo); }  // without waiting (SIGSTOP, SIGCONT)
   std::string log() const { return readText(dir_ + "/mosquitto.log"); }
 
  private:
@@ -324,6 +326,24 @@ TEST_F(MqttTest, PosesHealthRetainedBrokerRestartsAndLastWill) {
   ::kill(daemon_->pid(), SIGKILL);
   EXPECT_TRUE(readUntil(*watch, [&](const Message& s) { return s.payload == "offline"; }, 30))
       << "no last will after SIGKILL";
+}
+
+// A broker that hangs (SIGSTOP: its socket stays open, nothing is read or answered): the keep-alive (5 s here, the
+// link dropped after 1.5 times that without an answer) ends the connection, the daemon answers status throughout,
+// the queue bound holds, and the broker resumed (SIGCONT) gets poses again.
+TEST_F(MqttTest, HungBrokerIsLeftByTheKeepalive) {
+  ASSERT_NO_FATAL_FAILURE(startDaemon(mqttBlock(port_)));
+  expectConnected(true, 30);
+  ASSERT_TRUE(broker_->signal(SIGSTOP));
+  expectConnected(false, 40);
+  nlohmann::json m = mqttStatus();
+  ASSERT_TRUE(m.is_object());
+  EXPECT_LE(m["pending"].get<int>(), 100);
+  EXPECT_TRUE(m["last_error"].is_string());
+  ASSERT_TRUE(broker_->signal(SIGCONT));
+  expectConnected(true, 40);
+  auto sub = subscribe(dir_, port_, {"-v", "-t", prefix_ + "/pose"});
+  EXPECT_TRUE(nextPose(*sub, 30).is_object()) << "no pose after the broker resumed\n" << daemon_->log();
 }
 
 // SIGTERM: "offline" is published (retained) before the clean disconnect, which suppresses the will.
