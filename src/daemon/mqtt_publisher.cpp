@@ -8,7 +8,9 @@
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
+#include <future>
 #include <mutex>
+#include <thread>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -30,6 +32,9 @@ std::string dump(const nlohmann::json& j) {
 }
 
 std::once_flag g_lib_init;
+// A publisher whose libmosquitto thread did not end within kStopBudgetMs, kept for the rest of the process (a
+// global, so that leak checkers see it reachable): that thread may still use it.
+MqttPublisher::Impl* g_left_behind = nullptr;
 }  // namespace
 
 struct MqttPublisher::Impl {
@@ -37,7 +42,8 @@ struct MqttPublisher::Impl {
   std::string prefix, client_id, broker;
   std::string pose_topic, health_topic, status_topic;
   mosquitto* mosq = nullptr;
-  bool started = false;  // loop thread only
+  bool started = false;      // loop thread only
+  bool left_behind = false;  // stop() gave up waiting for libmosquitto's thread
 
   // The loop thread's own: the rate's next due time and the last health sent.
   MonoNs period_ns = 0, next_pose_ns = 0, health_sent_ns = 0;
@@ -144,6 +150,10 @@ MqttPublisher::MqttPublisher(formats::MqttConfig config, const std::string& seri
 
 MqttPublisher::~MqttPublisher() {
   stop();
+  if (impl_->left_behind) {
+    g_left_behind = impl_.release();
+    return;
+  }
   if (impl_->mosq) mosquitto_destroy(impl_->mosq);
 }
 
@@ -194,7 +204,19 @@ void MqttPublisher::stop() {
   // A clean DISCONNECT suppresses the will, so the retained "offline" is published by hand, queued before it.
   if (d.connected) d.send(d.status_topic, "offline", kStateQos, true);
   mosquitto_disconnect(d.mosq);  // sets libmosquitto's state to disconnecting even when not connected
-  mosquitto_loop_stop(d.mosq, false);
+  // Joined from a helper thread so that the wait has a bound: libmosquitto's thread ends once the DISCONNECT is
+  // written or its reconnect wait is interrupted, but not inside a name lookup or while the socket does not drain.
+  auto joined = std::make_shared<std::promise<void>>();
+  std::future<void> done = joined->get_future();
+  std::thread([mosq = d.mosq, joined] {
+    mosquitto_loop_stop(mosq, false);
+    joined->set_value();
+  }).detach();
+  if (done.wait_for(std::chrono::milliseconds(kStopBudgetMs)) != std::future_status::ready) {
+    d.left_behind = true;
+    log::warning(kLog, "mqtt: libmosquitto's thread did not stop within " + std::to_string(kStopBudgetMs) +
+                           " ms (broker " + d.broker + "); left behind");
+  }
   d.connected = false;
 }
 

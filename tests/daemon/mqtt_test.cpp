@@ -346,6 +346,53 @@ TEST_F(MqttTest, HungBrokerIsLeftByTheKeepalive) {
   EXPECT_TRUE(nextPose(*sub, 30).is_object()) << "no pose after the broker resumed\n" << daemon_->log();
 }
 
+// A broker that accepts the connection and then never reads (a fake on loopback: a small receive buffer, CONNACK
+// and silence; keep-alive an hour, so the link stays up): the socket fills, the poses handed to libmosquitto and
+// not written stop at the bound and the rest are skipped (the daemon's memory stays flat), and SIGTERM still stops
+// the daemon at once: libmosquitto's thread, stuck behind the full socket, is left behind after its budget.
+// The daemon's send buffer grows to tcp_wmem's maximum (Debian's 4 MiB) before it is full: ~35 s at 100 poses/s
+// of ~1.2 kB; a machine tuned for more would take longer than the test's time, so it is skipped there.
+TEST_F(MqttTest, BrokerThatNeverReadsBoundsTheQueueAndTheStop) {
+  long wmem_min = 0, wmem_default = 0, wmem_max = 0;
+  std::istringstream(readText("/proc/sys/net/ipv4/tcp_wmem")) >> wmem_min >> wmem_default >> wmem_max;
+  if (wmem_max > 4 * 1024 * 1024) GTEST_SKIP() << "tcp_wmem's maximum " << wmem_max << " B would take too long to fill";
+  const int fake = ::socket(AF_INET, SOCK_STREAM, 0);
+  const int small = 4096;
+  ::setsockopt(fake, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);  // inherited by the accepted connection
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  ::inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(::bind(fake, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(::listen(fake, 4), 0);
+  ASSERT_EQ(::getsockname(fake, reinterpret_cast<sockaddr*>(&a), &len), 0);
+  const int fake_port = ntohs(a.sin_port);
+  ASSERT_NO_FATAL_FAILURE(startDaemon("mqtt: {broker: \"127.0.0.1:" + std::to_string(fake_port) +
+                                      "\", rate_hz: 1000, keepalive_s: 3600}\n"));
+  pollfd p{fake, POLLIN, 0};
+  ASSERT_EQ(::poll(&p, 1, 30'000), 1) << "the daemon did not connect";
+  const int conn = ::accept(fake, nullptr, nullptr);
+  ASSERT_GE(conn, 0);
+  const unsigned char connack[] = {0x20, 0x02, 0x00, 0x00};  // MQTT 3.1.1 CONNACK: accepted
+  ASSERT_EQ(::send(conn, connack, sizeof connack, MSG_NOSIGNAL), 4);
+  nlohmann::json m;
+  EXPECT_TRUE(waitFor(
+      [&] {
+        m = mqttStatus();
+        return m.is_object() && m["pending"].get<int>() >= 100 && m["skipped"].get<std::uint64_t>() > 100;
+      },
+      90))
+      << m.dump() << "\n" << daemon_->log();
+  EXPECT_TRUE(m["connected"].get<bool>());
+  EXPECT_LE(m["pending"].get<int>(), 101);  // the bound, and the one "online" or health ahead of it
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(daemon_->terminate(), 0) << daemon_->log();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5);
+  EXPECT_NE(daemon_->log().find("left behind"), std::string::npos) << daemon_->log();
+  ::close(conn);
+  ::close(fake);
+}
+
 // SIGTERM: "offline" is published (retained) before the clean disconnect, which suppresses the will.
 TEST_F(MqttTest, CleanStopPublishesOffline) {
   ASSERT_NO_FATAL_FAILURE(startDaemon(mqttBlock(port_)));

@@ -32,6 +32,7 @@ class MqttPublisher {
  public:
   static constexpr int kMaxPendingPoses = 100;  // 10 s at 10 Hz: a slow broker, not memory, is what it allows for
   static constexpr MonoNs kHealthRefreshNs = 10'000'000'000;
+  static constexpr int kStopBudgetMs = 500;  // a clean disconnect from a broker that answers takes milliseconds
 
   // serial: the calibration's sensor serial (empty: "sensor"), for the default prefix and client id.
   MqttPublisher(formats::MqttConfig config, const std::string& serial);
@@ -43,7 +44,9 @@ class MqttPublisher {
   // reached (or a name that does not resolve) is retried on libmosquitto's thread, and statusJson's last_error
   // says why. The first attempt's name lookup runs here, on the caller's thread (a numeric address costs nothing).
   void start();
-  // Publishes "offline" (retained) if connected, disconnects and joins libmosquitto's thread. Idempotent.
+  // Publishes "offline" (retained) if connected, disconnects and joins libmosquitto's thread, waiting kStopBudgetMs
+  // at most: a thread still inside a name lookup or behind a full socket to a hung broker is left behind with its
+  // state, for the rest of the process (the daemon stops within 2 s of SIGTERM). Idempotent.
   void stop();
 
   // A pose from the pipeline; sent if the rate allows (now_ns: the loop's monotonic time).
