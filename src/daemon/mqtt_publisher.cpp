@@ -230,7 +230,7 @@ void MqttPublisher::publishPose(const Pose& pose, MonoNs now_ns) {
     ++d.skipped;
     return;
   }
-  if (d.pendingCount() >= static_cast<size_t>(kMaxPendingPoses) || !d.send(d.pose_topic, dump(poseToJson(pose)),
+  if (d.pendingCount() >= static_cast<size_t>(kMaxPendingMessages) || !d.send(d.pose_topic, dump(poseToJson(pose)),
                                                                               d.config.qos, false)) {
     ++d.skipped;
   }
@@ -258,7 +258,11 @@ void MqttPublisher::publishHealth(const nlohmann::json& devices, MonoNs now_ns) 
     std::lock_guard<std::mutex> lock(d.mutex);
     d.health_payload = text;  // sent on the next connect if not now
   }
-  if (!d.connected || !d.send(d.health_topic, text, kStateQos, true)) return;
+  // Over the bound too it waits (for the next tick, or the next connect): health counts towards the bound as well.
+  if (!d.connected || d.pendingCount() >= static_cast<size_t>(kMaxPendingMessages) ||
+      !d.send(d.health_topic, text, kStateQos, true)) {
+    return;
+  }
   d.health_sent = std::move(health);
   d.health_sent_ns = now_ns;
 }

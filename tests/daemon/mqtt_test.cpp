@@ -384,7 +384,7 @@ TEST_F(MqttTest, BrokerThatNeverReadsBoundsTheQueueAndTheStop) {
       90))
       << m.dump() << "\n" << daemon_->log();
   EXPECT_TRUE(m["connected"].get<bool>());
-  EXPECT_LE(m["pending"].get<int>(), 101);  // the bound, and the one "online" or health ahead of it
+  EXPECT_LE(m["pending"].get<int>(), 102);  // the bound (and "online" and health of a connect at most)
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(daemon_->terminate(), 0) << daemon_->log();
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5);

@@ -10,8 +10,8 @@
 //   <prefix>/status  "online" retained on every connect; "offline" retained as the last will and on a clean stop
 //
 // Memory while the broker is away stays bounded: nothing is handed to libmosquitto while disconnected (poses are
-// counted as skipped), and while kMaxPendingPoses messages handed over are not yet written (qos 0) or acknowledged
-// (qos 1, 2), poses are skipped too (a broker that takes them slower than they come).
+// counted as skipped), and while kMaxPendingMessages messages handed over are not yet written (qos 0) or acknowledged
+// (qos 1, 2), poses are skipped too (a broker that takes them slower than they come) and health waits.
 //
 // Threads: publishPose, publishHealth, statusJson, start and stop on the daemon's loop thread; libmosquitto's
 // callbacks on its thread; what both touch is atomic or under mutex_.
@@ -30,7 +30,7 @@ namespace tsattitude::daemon {
 
 class MqttPublisher {
  public:
-  static constexpr int kMaxPendingPoses = 100;  // 10 s at 10 Hz: a slow broker, not memory, is what it allows for
+  static constexpr int kMaxPendingMessages = 100;  // 10 s at 10 Hz: a slow broker, not memory, is what it allows for
   static constexpr MonoNs kHealthRefreshNs = 10'000'000'000;
   static constexpr int kStopBudgetMs = 500;  // a clean disconnect from a broker that answers takes milliseconds
 
