@@ -142,5 +142,5 @@ http:
 #   topic_prefix: ""            # empty: tsattitude/<the calibration's sensor_serial>
 #   rate_hz: 10                 # poses per second, at most
 #   qos: 0                      # for poses; health and status are always qos 1
-#   keepalive_s: 10             # how soon a dead link is noticed (1.5 × this at most)
+#   keepalive_s: 10             # a silent broker is pinged after this, left after twice this
 #   client_id: ""               # empty: tsattituded-<serial>-<pid>
