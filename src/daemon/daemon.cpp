@@ -751,14 +751,14 @@ nlohmann::json Daemon::Impl::status() const {
             {"gpsd", gpsd ? nlohmann::json(gpsd->clientCount()) : nlohmann::json(nullptr)},
             {"http", live_view ? live_view->clientsJson() : nlohmann::json(nullptr)}}},
           {"station", stationJson()},
+          {"mqtt", mqtt ? mqtt->statusJson() : nlohmann::json(nullptr)},
           {"calibration",
            {{"path", config.calibration},
             {"id", cal.id},
             {"created", cal.calibration.created},
             {"sensor_serial", cal.calibration.sensor_serial},
             {"loaded_utc", isoUtc(cal.loaded_utc_ns, 3)},
-            {"last_reload", last_reload}}},
-          {"mqtt", mqtt ? mqtt->statusJson() : nlohmann::json(nullptr)}};
+            {"last_reload", last_reload}}}};
 }
 
 void Daemon::Impl::statusTick() {
