@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 
 #include <cmath>
+#include <functional>
 
 #include "daemon_sim_harness.h"
 
@@ -48,6 +49,17 @@ TEST(Demo, ServesPosesAndAttUntilStopped) {
     return status;
   };
   auto log = [&] { return readText(dir + "/demo.log") + readText(dir + "/out/tsattituded.log"); };
+  // A failed assertion returns early: the demo (and its virtual sensor, which holds the GigE loopback port) is
+  // stopped all the same, never left running for the tests after this one.
+  struct StopAtExit {
+    pid_t pid;
+    std::function<int()> exited;
+    ~StopAtExit() {
+      if (exited() >= 0) return;
+      ::kill(pid, SIGTERM);
+      if (!waitFor([&] { return exited() >= 0; }, 30)) ::kill(pid, SIGKILL);
+    }
+  } stop_at_exit{pid, [&] { return exited(); }};
 
   // A valid pose on the protocol port.
   std::optional<nlohmann::json> pose;

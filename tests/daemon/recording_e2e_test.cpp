@@ -15,6 +15,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <functional>
 
 #include <cmath>
 #include <cstdio>
@@ -90,6 +91,17 @@ TEST(RecordingDemo, ReplaysToTheServedPosesAndReprocessesWithAnotherCalibrationO
   int status = -1;
   auto exited = [&] { return reapedChild(pid, status); };
   auto log = [&] { return readText(dir + "/demo.log") + readText(out + "/tsattituded.log"); };
+  // A failed assertion returns early: the demo (and its virtual sensor, which holds the GigE loopback port) is
+  // stopped all the same, never left running for the tests after this one.
+  struct StopAtExit {
+    pid_t pid;
+    std::function<bool()> exited;
+    ~StopAtExit() {
+      if (exited()) return;
+      ::kill(pid, SIGTERM);
+      if (!waitFor(exited, 30)) ::kill(pid, SIGKILL);
+    }
+  } stop_at_exit{pid, [&] { return exited(); }};
   ASSERT_TRUE(waitFor(
       [&] {
         if (exited()) return true;
