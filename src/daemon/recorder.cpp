@@ -173,7 +173,8 @@ Status Recorder::Impl::loadIdentities() {
     if (Status s = sql::prepare(db.db, std::string("SELECT id, identity FROM ") + table, &q); !s) return s;
     while (sqlite3_step(q.get()) == SQLITE_ROW) {
       const std::int64_t id = sqlite3_column_int64(q.get(), 0);
-      (*map)[reinterpret_cast<const char*>(sqlite3_column_text(q.get(), 1))] = id;
+      const unsigned char* identity = sqlite3_column_text(q.get(), 1);
+      if (identity) (*map)[reinterpret_cast<const char*>(identity)] = id;
       *next = std::max(*next, id + 1);
     }
   }

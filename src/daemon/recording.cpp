@@ -371,44 +371,86 @@ std::string sessionSettingsJson(const PipelineSettings& s, const formats::Instru
   return j.dump();
 }
 
+namespace {
+
+// A whole number within [lo, hi] (a file may hold anything: 1e300 or -1 is refused, not cast).
+bool wholeIn(const nlohmann::json& j, const char* key, std::int64_t lo, std::int64_t hi, std::int64_t* out) {
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_number_integer()) return false;
+  const std::int64_t v = it->is_number_unsigned() && it->get<std::uint64_t>() > static_cast<std::uint64_t>(hi)
+                             ? hi + 1
+                             : it->get<std::int64_t>();
+  if (v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+bool finiteIn(const nlohmann::json& j, const char* key, double* out) {
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_number()) return false;
+  *out = it->get<double>();
+  return std::isfinite(*out);
+}
+bool finiteVec(const nlohmann::json& j, const char* key, Eigen::Vector3d* v) {
+  const auto it = j.find(key);
+  return it != j.end() && readVec(*it, v) && v->allFinite();
+}
+
+}  // namespace
+
 Status parseSessionSettings(const std::string& text, PipelineSettings* s, formats::InstrumentNoise* n) {
   const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object()) return makeError("the session's settings are not a JSON object");
-  try {
-    PipelineSettings o;
-    o.max_sample_age_ns = j.at("max_sample_age_ns").get<MonoNs>();
-    o.instrument_height_m = j.at("instrument_height_m").get<double>();
-    o.hz_zero_azimuth_rad = j.at("hz_zero_azimuth_rad").get<double>();
-    o.station_angle_sigma_rad = j.at("station_angle_sigma_rad").get<double>();
-    o.distance_sigma_m = j.at("distance_sigma_m").get<double>();
-    o.distance_sigma_ppm = j.at("distance_sigma_ppm").get<double>();
-    o.inclinometer_sigma_rad = j.at("inclinometer_sigma_rad").get<double>();
-    o.history = j.at("history").get<size_t>();
-    o.sample_buffer = j.at("sample_buffer").get<size_t>();
-    if (!readVec(j.at("station_nenh_m"), &o.station_nenh_m) ||
-        !readVec(j.at("lever_arm_in_body_m"), &o.lever_arm_in_body_m)) {
-      return makeError("the session's settings: a vector is not 3 numbers");
-    }
-    const nlohmann::json& m = j.at("machine_from_body");
-    if (!m.is_null()) {
-      if (!m.is_array() || m.size() != 9) return makeError("the session's settings: machine_from_body is not 9 numbers");
-      Eigen::Matrix3d r;
-      for (int k = 0; k < 9; ++k) r(k / 3, k % 3) = m[k].get<double>();
-      o.machine_from_body = r;
-    }
-    const nlohmann::json& nj = j.at("noise");
-    formats::InstrumentNoise ni;
-    ni.spot_sigma_px = nj.at("spot_sigma_px").get<double>();
-    ni.station_sigma_rad = nj.at("station_sigma_rad").get<double>();
-    ni.inclinometer_sigma_rad = nj.at("inclinometer_sigma_rad").get<double>();
-    ni.inclinometer_range_rad = nj.at("inclinometer_range_rad").get<double>();
-    *s = o;
-    *n = ni;
-  } catch (const nlohmann::json::exception& e) {
-    return makeError(std::string("the session's settings: ") + e.what());
+  PipelineSettings o;
+  std::int64_t age = 0, history = 0, buffer = 0;
+  if (!wholeIn(j, "max_sample_age_ns", 1, 3'600'000'000'000, &age) || !wholeIn(j, "history", 1, 100'000, &history) ||
+      !wholeIn(j, "sample_buffer", 2, 100'000, &buffer)) {
+    return makeError("the session's settings: max_sample_age_ns, history or sample_buffer missing or out of range");
   }
+  o.max_sample_age_ns = age;
+  o.history = static_cast<size_t>(history);
+  o.sample_buffer = static_cast<size_t>(buffer);
+  if (!finiteIn(j, "instrument_height_m", &o.instrument_height_m) ||
+      !finiteIn(j, "hz_zero_azimuth_rad", &o.hz_zero_azimuth_rad) ||
+      !finiteIn(j, "station_angle_sigma_rad", &o.station_angle_sigma_rad) ||
+      !finiteIn(j, "distance_sigma_m", &o.distance_sigma_m) ||
+      !finiteIn(j, "distance_sigma_ppm", &o.distance_sigma_ppm) ||
+      !finiteIn(j, "inclinometer_sigma_rad", &o.inclinometer_sigma_rad) ||
+      !finiteVec(j, "station_nenh_m", &o.station_nenh_m) ||
+      !finiteVec(j, "lever_arm_in_body_m", &o.lever_arm_in_body_m)) {
+    return makeError("the session's settings: a number is missing or not finite");
+  }
+  const auto m = j.find("machine_from_body");
+  if (m == j.end()) return makeError("the session's settings: no machine_from_body");
+  if (!m->is_null()) {
+    if (!m->is_array() || m->size() != 9) return makeError("the session's settings: machine_from_body is not 9 numbers");
+    Eigen::Matrix3d r;
+    for (int k = 0; k < 9; ++k) {
+      if (!(*m)[k].is_number()) return makeError("the session's settings: machine_from_body is not 9 numbers");
+      r(k / 3, k % 3) = (*m)[k].get<double>();
+    }
+    if (!r.allFinite()) return makeError("the session's settings: machine_from_body is not finite");
+    o.machine_from_body = r;
+  }
+  const auto nj = j.find("noise");
+  formats::InstrumentNoise ni;
+  if (nj == j.end() || !nj->is_object() || !finiteIn(*nj, "spot_sigma_px", &ni.spot_sigma_px) ||
+      !finiteIn(*nj, "station_sigma_rad", &ni.station_sigma_rad) ||
+      !finiteIn(*nj, "inclinometer_sigma_rad", &ni.inclinometer_sigma_rad) ||
+      !finiteIn(*nj, "inclinometer_range_rad", &ni.inclinometer_range_rad)) {
+    return makeError("the session's settings: noise is missing a finite number");
+  }
+  *s = o;
+  *n = ni;
   return {};
 }
+
+namespace {
+// A text column ("" when NULL: a file may break its own NOT NULL).
+std::string columnText(sqlite3_stmt* s, int c) {
+  const unsigned char* t = sqlite3_column_text(s, c);
+  return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
+}
+}  // namespace
 
 struct RecordingReader::Impl {
   std::string path;
@@ -499,8 +541,8 @@ Status RecordingReader::calibration(std::int64_t row, std::string* identity, std
   if (sqlite3_step(st.get()) != SQLITE_ROW) {
     return makeError(impl_->path + ": no calibration " + std::to_string(row) + " in the recording");
   }
-  *identity = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 0));
-  *text = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 1));
+  *identity = columnText(st.get(), 0);
+  *text = columnText(st.get(), 1);
   return {};
 }
 
@@ -523,7 +565,7 @@ Result<formats::StationConfig> RecordingReader::stationSetup(std::int64_t row) {
   c.height_m = sqlite3_column_double(st.get(), 2);
   c.instrument_height_m = sqlite3_column_double(st.get(), 3);
   c.hz_zero_azimuth_deg = sqlite3_column_double(st.get(), 4);
-  c.file = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 5));
+  c.file = columnText(st.get(), 5);
   return c;
 }
 

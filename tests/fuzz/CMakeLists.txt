@@ -27,6 +27,8 @@ endforeach()
 # The daemon's two TCP ports' requests.
 tsattitude_add_fuzz(protocol_request_fuzz tsattitude::daemon nlohmann_json::nlohmann_json)
 tsattitude_add_fuzz(gpsd_request_fuzz tsattitude::daemon nlohmann_json::nlohmann_json)
+# A recording's session settings (what a replay builds its pipeline from).
+tsattitude_add_fuzz(recording_settings_fuzz tsattitude::daemon)
 # The files: observations, calibration, daemon configuration.
 tsattitude_add_fuzz(observations_csv_fuzz tsattitude::formats)
 tsattitude_add_fuzz(calibration_yaml_fuzz tsattitude::formats)
