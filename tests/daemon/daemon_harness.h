@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -85,6 +86,60 @@ inline bool reapedChild(pid_t pid, int& status) {
   return false;
 }
 
+// The next line (without its LF) from `fd`, `buf` holding what was read past the last one: nullopt on timeout or
+// when the other end closed (then *closed, when given, is set). Waits by poll(2).
+inline std::optional<std::string> readLineFrom(int fd, std::string& buf, double timeout_s, bool* closed = nullptr) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  for (;;) {
+    const size_t nl = buf.find('\n');
+    if (nl != std::string::npos) {
+      std::string l = buf.substr(0, nl);
+      buf.erase(0, nl + 1);
+      return l;
+    }
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
+    if (fd < 0 || left.count() <= 0) return std::nullopt;
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return std::nullopt;
+    char b[65536];
+    const ssize_t n = ::read(fd, b, sizeof b);
+    if (n <= 0) {
+      if (closed) *closed = true;
+      return std::nullopt;
+    }
+    buf.append(b, static_cast<size_t>(n));
+  }
+}
+
+// A TCP port on 127.0.0.1 nothing listens on now (bound to 0, read back, closed; 0 if that failed): for programs
+// that take a port number, and a broker's port that must be the same again after its restart.
+inline int freePort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  int port = 0;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
+    port = ntohs(a.sin_port);
+  }
+  ::close(fd);
+  return port;
+}
+
+// Stops a child at the end of a scope unless `exited` says it has gone: a failed assertion returns early, and a
+// child left running (the demo with its virtual sensor, holding the GigE loopback port) would load the tests after.
+struct StopAtExit {
+  pid_t pid;
+  std::function<bool()> exited;
+  ~StopAtExit() {
+    if (pid <= 0 || exited()) return;
+    ::kill(pid, SIGTERM);
+    if (!waitFor(exited, 30)) ::kill(pid, SIGKILL);
+  }
+};
+
 class LineClient {
  public:
   explicit LineClient(int port, int receive_buffer = 0) {
@@ -118,28 +173,7 @@ class LineClient {
   }
 
   // The next line (without its LF), or nullopt on timeout or when the server closed the connection.
-  std::optional<std::string> readLine(double timeout_s = 10) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    for (;;) {
-      const size_t nl = buf_.find('\n');
-      if (nl != std::string::npos) {
-        std::string l = buf_.substr(0, nl);
-        buf_.erase(0, nl + 1);
-        return l;
-      }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return std::nullopt;
-      pollfd p{fd_, POLLIN, 0};
-      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return std::nullopt;
-      char b[65536];
-      const ssize_t n = ::recv(fd_, b, sizeof b, 0);
-      if (n <= 0) {
-        closed_ = true;
-        return std::nullopt;
-      }
-      buf_.append(b, static_cast<size_t>(n));
-    }
-  }
+  std::optional<std::string> readLine(double timeout_s = 10) { return readLineFrom(fd_, buf_, timeout_s, &closed_); }
 
   std::optional<nlohmann::json> readJson(double timeout_s = 10) {
     auto l = readLine(timeout_s);

@@ -125,6 +125,23 @@ class SimProcess {
   std::map<std::string, std::string> fields_;
 };
 
+// scripts/demo --no-view, as the README runs it, with this build's programs (--bin) and the given ports, its
+// configuration, logs and recording in `out`, its output in `log`. Returns the script's pid (-1: fork failed).
+inline pid_t startDemo(const std::string& log, const std::string& out, int port, int gpsd_port, int http_port) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    const std::string script = std::string(TSATTITUDE_SOURCE_DIR) + "/scripts/demo";
+    const std::string p = std::to_string(port), g = std::to_string(gpsd_port), h = std::to_string(http_port);
+    ::execl(script.c_str(), script.c_str(), "--no-view", "--bin", TSATTITUDE_BIN_DIR, "--port", p.c_str(),
+            "--gpsd-port", g.c_str(), "--http-port", h.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  return pid;
+}
+
 // Whether the daemon behind `client` has every device good and its latest pose valid (one status request).
 inline bool devicesGoodAndPoseValid(LineClient& client) {
   auto s = client.request("status");

@@ -16,50 +16,17 @@
 namespace tsattitude::testing {
 namespace {
 
-int freePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
 TEST(Demo, ServesPosesAndAttUntilStopped) {
   const std::string dir = tempDir();
   const int port = freePort(), gpsd_port = freePort(), http_port = freePort();
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int log = ::open((dir + "/demo.log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(log, 1);
-    ::dup2(log, 2);
-    const std::string script = std::string(TSATTITUDE_SOURCE_DIR) + "/scripts/demo";
-    const std::string p = std::to_string(port), g = std::to_string(gpsd_port), h = std::to_string(http_port),
-                      out = dir + "/out";
-    ::execl(script.c_str(), script.c_str(), "--no-view", "--bin", TSATTITUDE_BIN_DIR, "--port", p.c_str(),
-            "--gpsd-port", g.c_str(), "--http-port", h.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
+  const pid_t pid = startDemo(dir + "/demo.log", dir + "/out", port, gpsd_port, http_port);
   auto exited = [pid, status = -1]() mutable {
     int st;
     if (status < 0 && ::waitpid(pid, &st, WNOHANG) == pid) status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
     return status;
   };
   auto log = [&] { return readText(dir + "/demo.log") + readText(dir + "/out/tsattituded.log"); };
-  // A failed assertion returns early: the demo (and its virtual sensor, which holds the GigE loopback port) is
-  // stopped all the same, never left running for the tests after this one.
-  struct StopAtExit {
-    pid_t pid;
-    std::function<int()> exited;
-    ~StopAtExit() {
-      if (exited() >= 0) return;
-      ::kill(pid, SIGTERM);
-      if (!waitFor([&] { return exited() >= 0; }, 30)) ::kill(pid, SIGKILL);
-    }
-  } stop_at_exit{pid, [&] { return exited(); }};
+  const StopAtExit stop_at_exit{pid, [&] { return exited() >= 0; }};
 
   // A valid pose on the protocol port.
   std::optional<nlohmann::json> pose;

@@ -18,21 +18,6 @@ const std::string kCalibration = std::string(TSATTITUDE_TEST_DATA_DIR) + "/bench
 const std::string kAlignment = "alignment: {frame_queue: 64}\n";
 constexpr double kRateHz = 10;
 
-// A port nothing listens on now (bound to 0, read back, closed): the broker's, the same again after a restart.
-int freePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  ::inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
-  socklen_t len = sizeof a;
-  int port = 0;
-  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
-    port = ntohs(a.sin_port);
-  }
-  ::close(fd);
-  return port;
-}
 
 bool accepts(int port) {
   LineClient c(port);
@@ -77,25 +62,7 @@ class Child {
   bool exited() { return reapedChild(pid_, status_); }
   bool signal(int signo) { return pid_ > 0 && status_ < 0 && ::kill(pid_, signo) == 0; }
 
-  std::optional<std::string> readLine(double timeout_s) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    for (;;) {
-      const size_t nl = buf_.find('\n');
-      if (nl != std::string::npos) {
-        std::string l = buf_.substr(0, nl);
-        buf_.erase(0, nl + 1);
-        return l;
-      }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
-      if (fd_ < 0 || left.count() <= 0) return std::nullopt;
-      pollfd p{fd_, POLLIN, 0};
-      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return std::nullopt;
-      char b[65536];
-      const ssize_t n = ::read(fd_, b, sizeof b);
-      if (n <= 0) return std::nullopt;  // the child has closed its output (exited)
-      buf_.append(b, static_cast<size_t>(n));
-    }
-  }
+  std::optional<std::string> readLine(double timeout_s) { return readLineFrom(fd_, buf_, timeout_s); }
 
  private:
   pid_t pid_ = -1;

@@ -31,17 +31,6 @@ namespace {
 
 const std::string kCalibration = std::string(TSATTITUDE_TEST_DATA_DIR) + "/bench-seed1/truth-calibration.yaml";
 
-int freePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
 
 // A program's standard output as lines (its standard error to `err_file`), and its exit code.
 struct Output {
@@ -77,31 +66,11 @@ Eigen::Matrix3d bodyFromStation(const nlohmann::json& att) {
 TEST(RecordingDemo, ReplaysToTheServedPosesAndReprocessesWithAnotherCalibrationOrSetUp) {
   const std::string dir = tempDir(), out = dir + "/out", db = out + "/tsattitude.sqlite";
   const int port = freePort(), gpsd_port = freePort(), http_port = freePort();
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int log = ::open((dir + "/demo.log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(log, 1);
-    ::dup2(log, 2);
-    const std::string script = std::string(TSATTITUDE_SOURCE_DIR) + "/scripts/demo";
-    const std::string p = std::to_string(port), g = std::to_string(gpsd_port), h = std::to_string(http_port);
-    ::execl(script.c_str(), script.c_str(), "--no-view", "--bin", TSATTITUDE_BIN_DIR, "--port", p.c_str(),
-            "--gpsd-port", g.c_str(), "--http-port", h.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
+  const pid_t pid = startDemo(dir + "/demo.log", out, port, gpsd_port, http_port);
   int status = -1;
   auto exited = [&] { return reapedChild(pid, status); };
   auto log = [&] { return readText(dir + "/demo.log") + readText(out + "/tsattituded.log"); };
-  // A failed assertion returns early: the demo (and its virtual sensor, which holds the GigE loopback port) is
-  // stopped all the same, never left running for the tests after this one.
-  struct StopAtExit {
-    pid_t pid;
-    std::function<bool()> exited;
-    ~StopAtExit() {
-      if (exited()) return;
-      ::kill(pid, SIGTERM);
-      if (!waitFor(exited, 30)) ::kill(pid, SIGKILL);
-    }
-  } stop_at_exit{pid, [&] { return exited(); }};
+  const StopAtExit stop_at_exit{pid, [&] { return exited(); }};
   ASSERT_TRUE(waitFor(
       [&] {
         if (exited()) return true;
