@@ -127,6 +127,8 @@ class SimProcess {
 
 // scripts/demo --no-view, as the README runs it, with this build's programs (--bin) and the given ports, its
 // configuration, logs and recording in `out`, its output in `log`. Returns the script's pid (-1: fork failed).
+// (Only where the tests know the source tree: tsattitude_loadbench includes this header too.)
+#ifdef TSATTITUDE_SOURCE_DIR
 inline pid_t startDemo(const std::string& log, const std::string& out, int port, int gpsd_port, int http_port) {
   const pid_t pid = ::fork();
   if (pid == 0) {
@@ -141,6 +143,7 @@ inline pid_t startDemo(const std::string& log, const std::string& out, int port,
   }
   return pid;
 }
+#endif
 
 // Whether the daemon behind `client` has every device good and its latest pose valid (one status request).
 inline bool devicesGoodAndPoseValid(LineClient& client) {
