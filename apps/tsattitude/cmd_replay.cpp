@@ -101,8 +101,8 @@ int runReplay(ReplayCliOptions& o) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "replayed %llu poses of %llu sessions with %llu calibrations and %llu station set-ups: %llu identical "
-                "to the served ones; over %llu valid in both, largest differences: position %.6f m, yaw %.6f deg, "
-                "pitch %.6f deg, roll %.6f deg; validity changed for %llu\n",
+                "to the served ones; over %llu valid in both, largest differences: position %.3g m, yaw %.3g deg, "
+                "pitch %.3g deg, roll %.3g deg; validity changed for %llu\n",
                 static_cast<unsigned long long>(r->poses), static_cast<unsigned long long>(r->sessions),
                 static_cast<unsigned long long>(r->calibrations), static_cast<unsigned long long>(r->station_setups),
                 static_cast<unsigned long long>(r->identical), static_cast<unsigned long long>(diff.compared),
