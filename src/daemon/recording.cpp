@@ -633,7 +633,8 @@ Status RecordingReader::forEachPose(std::int64_t from_utc_ns, std::int64_t to_ut
   // The days table bounds the ids of the period (no index on time is needed): from the last day starting
   // at or before `from` to the first day after `to`.
   constexpr std::int64_t kDayNs = 86'400'000'000'000;
-  const auto dayOf = [](std::int64_t t) { return t >= 0 ? t / kDayNs : (t - kDayNs + 1) / kDayNs; };
+  // floor(t / day), without overflow at the ends of the range (no --from: INT64_MIN)
+  const auto dayOf = [](std::int64_t t) { return t >= 0 ? t / kDayNs : -((-(t + 1)) / kDayNs) - 1; };
   std::int64_t first = 0, end = std::numeric_limits<std::int64_t>::max();
   sql::Stmt d;
   if (Status s = sql::prepare(db, "SELECT min(first_event), max(last_event) FROM days WHERE day >= ?1 AND day <= ?2",
