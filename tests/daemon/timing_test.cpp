@@ -64,13 +64,16 @@ TEST_P(DevicesTiming, NormalisedErrorsNearOneAndNoTimeOffset) {
   auto sub = client.request("subscribe");
   ASSERT_TRUE(sub && (*sub)["type"] == "subscribed");
   std::vector<nlohmann::json> poses;
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(25);
-  while (std::chrono::steady_clock::now() < end) {
+  // 1100 valid poses (the statistics below want 1000 with the truth around them; the newest may not have it yet),
+  // however long the virtual sensor takes on this machine: it renders about 40 frames/s on a quiet 2-core machine,
+  // so a fixed 25 s gave 932 on a slower one. 90 s at most.
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(90);
+  while (poses.size() < 1100 && std::chrono::steady_clock::now() < end) {
     auto j = client.readJson(10);
     ASSERT_TRUE(j) << daemon.log();
     if ((*j)["type"] == "pose" && (*j)["pose"]["valid"] == true) poses.push_back((*j)["pose"]);
   }
-  ASSERT_GE(poses.size(), 1000u);
+  ASSERT_GE(poses.size(), 1100u);
 
   MotionTruth truth;
   truth.load(sim.get("motion_truth"));
