@@ -187,7 +187,10 @@ TEST_F(DaemonProcessTest, OverlongLineGetsAnErrorAndIsClosedOthersUnaffected) {
 }
 
 TEST_F(DaemonProcessTest, NeverReadingClientIsDroppedOthersKeepTheirRate) {
-  ASSERT_NO_FATAL_FAILURE(start());
+  // A frame queue of 256 (2.56 s): under ThreadSanitizer beside other tests the loop was once held 0.6 s by the
+  // sanitizer's slowdown alone (12 of 64 frames dropped in a fresh-clone run); a client that does not read, which is
+  // what this test is about, would hold it for as long as the daemon waited on it: for ever.
+  ASSERT_NO_FATAL_FAILURE(start("alignment: {frame_queue: 256}\n"));
   LineClient reader(daemon_->port());
   waitValidPose(reader);
   ASSERT_TRUE(reader.request(R"({"request":"subscribe"})"));
@@ -239,8 +242,8 @@ TEST_F(DaemonProcessTest, NeverReadingClientIsDroppedOthersKeepTheirRate) {
   EXPECT_GE(received, made) << "poses the daemon made in the window, seq " << seq_start << " to " << seq_end;
   EXPECT_GT(made, 0);
   EXPECT_EQ(gaps, 0);
-  // And none was lost before it was made: the frame queue (64 frames) dropped nothing, so the loop was never held
-  // for 0.6 s by the client that does not read.
+  // And none was lost before it was made: the frame queue (256 frames) dropped nothing, so the loop was never held
+  // for 2.5 s by the client that does not read.
   EXPECT_EQ(drops_end - drops_start, 0) << "frames dropped by the daemon's queue";
   EXPECT_TRUE(sink.closedByServer(20));
   const auto s = status();
