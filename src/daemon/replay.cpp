@@ -4,8 +4,8 @@
 #include <memory>
 #include <optional>
 #include <set>
-#include <cstdio>
 
+#include "tsattitude/base/file.h"
 #include "tsattitude/base/units.h"
 #include "tsattitude/daemon/daemon_model.h"
 #include "tsattitude/daemon/pose_json.h"
@@ -32,8 +32,8 @@ class Replayer {
       station_ = *st;
     }
     if (!o_.calibration.empty()) {
-      auto text = readText(o_.calibration);
-      if (!text) return text.error();
+      auto text = readFile(o_.calibration);
+      if (!text) return makeError("--calibration: " + text.message());
       calibration_text_ = *text;
     }
     return {};
@@ -60,7 +60,6 @@ class Replayer {
   ReplaySummary summary() const { return summary_; }
 
  private:
-  static Result<std::string> readText(const std::string& path);
   Status event(const RecordedSession& s, const RecordedEvent& e, const std::function<void(const Pose&, const Pose&)>& out);
 
   const ReplayOptions& o_;
@@ -77,17 +76,6 @@ class Replayer {
   bool past_end_ = false;
   Status failed_;
 };
-
-Result<std::string> Replayer::readText(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return makeError("--calibration: cannot open " + path);
-  std::string t;
-  char buf[65536];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) t.append(buf, n);
-  std::fclose(f);
-  return t;
-}
 
 Status Replayer::event(const RecordedSession& s, const RecordedEvent& e,
                        const std::function<void(const Pose&, const Pose&)>& out) {
